@@ -1,0 +1,1 @@
+"""The domain model: facts, task behaviors (alpha) and observation behaviors (beta)."""

@@ -1,0 +1,126 @@
+"""Robot skills as goal / feedback / result, shaped like ROS 2 actions.
+
+A backend (the simulator, or a bridge to Nav2 and MoveIt on a real robot) implements
+`RobotSkills`. Agents never touch a backend directly: they reach it through the bus
+(`activeobs.runtime.skill_server`), so a backend can live in another process.
+
+All values here are immutable msgspec Structs, so they can cross a process boundary as they are.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import Protocol
+
+import msgspec
+
+from activeobs.world.pose import Pose2D
+
+
+class NavigateGoal(msgspec.Struct, frozen=True, tag="navigate"):
+    """Drive to a named place's access pose, or to an explicit pose. Exactly one is set."""
+
+    place: str | None = None
+    pose: Pose2D | None = None
+
+
+class ScanGoal(msgspec.Struct, frozen=True, tag="scan"):
+    """Turn towards `place` (None: keep the current view) and look for markers."""
+
+    place: str | None = None
+
+
+class FetchGoal(msgspec.Struct, frozen=True, tag="fetch"):
+    book: str
+    place: str
+
+
+class PlaceGoal(msgspec.Struct, frozen=True, tag="place"):
+    place: str
+
+
+SkillGoal = NavigateGoal | ScanGoal | FetchGoal | PlaceGoal
+
+
+class SkillState(StrEnum):
+    ACTIVE = "active"
+    SUSPENDED = "suspended"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    CANCELED = "canceled"
+
+    @property
+    def is_terminal(self) -> bool:
+        return self in (SkillState.SUCCEEDED, SkillState.FAILED, SkillState.CANCELED)
+
+
+class MarkerSighting(msgspec.Struct, frozen=True):
+    """A marker seen by a scan, with the place whose surface it was on."""
+
+    marker_id: int
+    book: str
+    place: str
+
+
+class ScanReport(msgspec.Struct, frozen=True):
+    """Everything one scan saw, and the places it covered completely.
+
+    A covered place with no sighting of a book is evidence that the book is not there.
+    """
+
+    t_s: float
+    pose: Pose2D
+    sightings: tuple[MarkerSighting, ...]
+    places_covered: tuple[str, ...]
+
+
+class SkillFeedback(msgspec.Struct, frozen=True, tag="feedback"):
+    goal_id: str
+    t_s: float
+    pose: Pose2D
+    elapsed_s: float
+    distance_m: float
+
+
+class SkillResult(msgspec.Struct, frozen=True, tag="result"):
+    goal_id: str
+    t_s: float
+    state: SkillState
+    reason: str
+    pose: Pose2D
+    elapsed_s: float
+    distance_m: float
+    scan: ScanReport | None = None
+
+
+SkillEvent = SkillFeedback | SkillResult
+
+
+class SkillError(Exception):
+    """A request the backend cannot accept (unknown goal id, suspending a fetch...)."""
+
+
+class RobotSkills(Protocol):
+    """What a robot backend offers. One goal runs at a time; navigation can be suspended.
+
+    While a navigation is suspended the robot may run other goals; `resume` then drives from
+    wherever the robot is to the original goal.
+    """
+
+    def send_goal(self, goal: SkillGoal) -> str:
+        """Start a goal and return its id. Raises SkillError if another goal is active."""
+        ...
+
+    def cancel(self, goal_id: str) -> None: ...
+
+    def suspend(self, goal_id: str) -> None: ...
+
+    def resume(self, goal_id: str) -> None: ...
+
+    def state(self, goal_id: str) -> SkillState: ...
+
+    def poll(self) -> list[SkillEvent]:
+        """Feedback and results since the last poll, in time order."""
+        ...
+
+    def pose(self) -> Pose2D: ...
