@@ -5,15 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import yaml
 
-from activeobs.scenario.schema import Scenario
+from activeobs.scenario import Scenario, default_scenario_path, load_scenario
 
 REPO = Path(__file__).resolve().parent.parent
-LIBRARY_YAML = REPO / "activeobs" / "scenarios" / "library.yaml"
+LIBRARY_YAML = default_scenario_path()
 
 
 @pytest.fixture(scope="session")
 def library_scenario() -> Scenario:
-    """The default library scenario, as shipped."""
-    return Scenario.model_validate(yaml.safe_load(LIBRARY_YAML.read_text()))
+    """The default library scenario, as shipped, loaded and checked like any scenario file."""
+    return load_scenario(LIBRARY_YAML)

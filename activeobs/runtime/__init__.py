@@ -1,1 +1,1 @@
-"""."""
+"""The runtime: message bus, agent lifecycle, robot skill bridge, run trace."""

@@ -9,14 +9,15 @@ from __future__ import annotations
 from enum import StrEnum
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 SCHEMA_VERSION = 1
 
 NonNegative = Annotated[float, Field(ge=0.0)]
 Positive = Annotated[float, Field(gt=0.0)]
 Probability = Annotated[float, Field(ge=0.0, le=1.0)]
-Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
+Name = Annotated[str, Field(min_length=1, pattern=NAME_PATTERN)]
 
 
 class _Model(BaseModel):
@@ -60,7 +61,8 @@ class Furniture(_Model):
     center: tuple[float, float]
     size_m: tuple[Positive, Positive] = Field(description="extent along x and along y")
     face: Side
-    occludes: bool | None = Field(
+    # Strict: pydantic would otherwise read the strings 'yes', 'on', 'off'... as booleans.
+    occludes: Annotated[bool, Strict()] | None = Field(
         None, description="blocks the camera; default: shelves yes, tables no"
     )
 

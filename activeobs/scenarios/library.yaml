@@ -16,14 +16,14 @@ description: Paper library, three deliveries, books 2 and 3 moved by readers bef
 seed: 7
 
 world:
-  room: {width_m: 16.0, height_m: 10.0, door_x_m: 8.0, door_width_m: 1.2}
+  room: {width_m: 16.0, height_m: 10.0, door_x_m: 4.5, door_width_m: 1.2}
   furniture:
-    - {name: shelf_1, kind: shelf, center: [0.2, 2.5], size_m: [0.4, 2.0], face: east}
-    - {name: shelf_2, kind: shelf, center: [0.2, 7.0], size_m: [0.4, 2.0], face: east}
-    - {name: shelf_3, kind: shelf, center: [3.5, 9.8], size_m: [2.0, 0.4], face: south}
-    - {name: shelf_4, kind: shelf, center: [11.0, 9.8], size_m: [2.0, 0.4], face: south}
-    - {name: shelf_5, kind: shelf, center: [15.8, 7.0], size_m: [0.4, 2.0], face: west}
-    - {name: shelf_6, kind: shelf, center: [15.8, 2.5], size_m: [0.4, 2.0], face: west}
+    - {name: shelf_1, kind: shelf, center: [0.2, 2.5], size_m: [0.4, 1.2], face: east}
+    - {name: shelf_2, kind: shelf, center: [0.2, 7.0], size_m: [0.4, 1.2], face: east}
+    - {name: shelf_3, kind: shelf, center: [3.5, 9.8], size_m: [1.2, 0.4], face: south}
+    - {name: shelf_4, kind: shelf, center: [11.0, 9.8], size_m: [1.2, 0.4], face: south}
+    - {name: shelf_5, kind: shelf, center: [15.8, 7.0], size_m: [0.4, 1.2], face: west}
+    - {name: shelf_6, kind: shelf, center: [15.8, 2.5], size_m: [0.4, 1.2], face: west}
     - {name: table_1, kind: table, center: [10.0, 3.5], size_m: [1.2, 0.8], face: south}
     - {name: table_2, kind: table, center: [2.8, 4.8], size_m: [1.2, 0.8], face: west}
     - {name: table_3, kind: table, center: [12.5, 6.0], size_m: [0.8, 1.2], face: west}
@@ -33,8 +33,8 @@ robot:
   radius_m: 0.3
   linear_speed_mps: 0.3
   angular_speed_radps: 0.8
-  standoff_m: 0.4
-  start: {x_m: 8.0, y_m: 0.8, yaw_deg: 90.0}
+  standoff_m: 0.5
+  start: {x_m: 4.5, y_m: 0.8, yaw_deg: 90.0}
 
 camera:
   fov_deg: 60.0
@@ -69,7 +69,7 @@ books:
 knowledge:
   threshold: 0.6
   default_half_life_s: 600.0
-  half_life_s: {"on": 600.0}
+  half_life_s: {on: 600.0}
   prior:
     - {book: book_1, place: shelf_1, confidence: 0.95, age_s: 0.0}
     - {book: book_2, place: shelf_2, confidence: 0.9, age_s: 900.0}
@@ -90,5 +90,5 @@ search_order: [shelf_6, shelf_5, shelf_4, shelf_3, shelf_2, shelf_1]
 
 scheduling:
   safety_margin_s: 5.0
-  max_detour_s: 30.0
+  max_detour_s: 18.0
   tick_s: 0.5

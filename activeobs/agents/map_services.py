@@ -1,0 +1,112 @@
+"""What agents may know of the static map: poses of places, viewpoints, travel times.
+
+The map is the robot's own (it navigates with it); it says nothing about where books are.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Protocol
+
+from activeobs.scenario.schema import Scenario
+from activeobs.world.floorplan import FloorPlan
+from activeobs.world.motion import MotionModel, NavigationEstimator
+from activeobs.world.paths import NoPathError, PathPlanner
+from activeobs.world.pose import Pose2D, heading, wrap_angle
+from activeobs.world.viewpoints import Viewpoints
+from activeobs.world.visibility import CameraModel
+
+
+class MapServices(Protocol):
+    def travel_s(self, start: Pose2D, goal: Pose2D) -> float:
+        """Estimated driving time including turns; inf when there is no path."""
+        ...
+
+    def lower_bound_s(self, start: Pose2D, goal: Pose2D) -> float:
+        """A cheap bound that never exceeds `travel_s` (straight line at full speed)."""
+        ...
+
+    def access_pose(self, place: str) -> Pose2D: ...
+
+    def viewpoints(self, place: str) -> tuple[Pose2D, ...]:
+        """Poses from which one scan covers the whole place."""
+        ...
+
+    def scan_work_s(self, pose: Pose2D, place: str) -> float:
+        """Turning toward the place from `pose` plus the scan itself."""
+        ...
+
+
+class FloorPlanServices:
+    """`MapServices` over the world package: path planner, motion model, coverage viewpoints.
+
+    Read-only after construction apart from the planner's path cache, so agents in one process
+    may share an instance; an agent in another process builds its own from the scenario.
+    """
+
+    def __init__(
+        self,
+        floorplan: FloorPlan,
+        estimator: NavigationEstimator,
+        viewpoints: Mapping[str, tuple[Pose2D, ...]],
+        *,
+        scan_s: float,
+    ) -> None:
+        self._floorplan = floorplan
+        self._estimator = estimator
+        self._viewpoints = viewpoints
+        self._scan_s = scan_s
+        self._speed_mps = estimator.motion.linear_speed_mps
+        self._turn_radps = estimator.motion.angular_speed_radps
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> FloorPlanServices:
+        floorplan = FloorPlan.from_scenario(scenario)
+        planner = PathPlanner(floorplan, scenario.robot.radius_m)
+        motion = MotionModel.from_scenario(scenario.robot)
+        camera = CameraModel.from_scenario(scenario.camera)
+        sampled = Viewpoints(floorplan, camera, planner)
+        # Where the robot stands to fetch is the best viewpoint when it covers the place: a
+        # verify right before a fetch then leaves the robot where the fetch needs it.
+        viewpoints = {
+            name: ((place.access_pose,) if camera.covers(place.access_pose, place, floorplan)
+                   else ()) + sampled[name]
+            for name, place in floorplan.places.items()
+        }
+        return cls(
+            floorplan,
+            NavigationEstimator(floorplan, planner, motion),
+            viewpoints,
+            scan_s=scenario.durations.scan_s,
+        )
+
+    @property
+    def floorplan(self) -> FloorPlan:
+        return self._floorplan
+
+    def travel_s(self, start: Pose2D, goal: Pose2D) -> float:
+        try:
+            return self._estimator.estimate_s(start, goal)
+        except NoPathError:
+            return math.inf
+
+    def lower_bound_s(self, start: Pose2D, goal: Pose2D) -> float:
+        return start.distance_to(goal) / self._speed_mps
+
+    def access_pose(self, place: str) -> Pose2D:
+        return self._floorplan.place(place).access_pose
+
+    def viewpoints(self, place: str) -> tuple[Pose2D, ...]:
+        return self._viewpoints[place]
+
+    def scan_work_s(self, pose: Pose2D, place: str) -> float:
+        look = self._floorplan.place(place).look_at_xy
+        turn = abs(wrap_angle(heading(pose.xy(), look) - pose.yaw_rad))
+        return turn / self._turn_radps + self._scan_s
+
+    def place_travel_s(self, a: str, b: str, here: Pose2D) -> float:
+        """Between named places (or 'here', the robot's pose), for the task planner's costs."""
+        start = here if a == "here" else self.access_pose(a)
+        goal = here if b == "here" else self.access_pose(b)
+        return self.travel_s(start, goal)

@@ -1,0 +1,217 @@
+"""Observation decision agent: decides *what* to observe (section 3.3.1).
+
+- Algorithm 1, offline, over every planned task sequence: a missing precondition gives a search
+  (pi_s), a precondition below the confidence threshold gives a verify (pi_o).
+- Algorithm 2, online: a refuted verify gives a search for the same object.
+- Algorithm 3, online: a precondition of the remaining plan whose confidence decays below the
+  threshold gives a verify.
+- On request: a task execution agent whose precondition is missing or stale.
+
+The observation execution agents decide *when*. This agent keeps one observation per target,
+withdraws those that other observations made moot, and gives up on an object that repeated full
+searches did not find.
+"""
+
+from __future__ import annotations
+
+from activeobs.agents.knowledge_view import KnowledgeView
+from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
+from activeobs.domain.facts import Fact
+from activeobs.knowledge.base import Source
+from activeobs.knowledge.decay import DecayModel
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.messages import (
+    KnowledgeDelta,
+    ObservationAssignment,
+    ObservationNeed,
+    ObservationOutcome,
+    ObservationResult,
+    ObservationWithdrawal,
+    StaleFact,
+    TaskSequence,
+)
+from activeobs.schemes.base import ObservationScheme
+
+Key = tuple[ObservationKind, Fact]
+
+
+def _key(kind: ObservationKind, target: Fact) -> Key:
+    if kind is ObservationKind.SEARCH:
+        return (kind, Fact(target.predicate, (target.args[0], "?")))
+    return (kind, target)
+
+
+class ObservationDecisionAgent(Agent):
+    def __init__(
+        self,
+        scheme: ObservationScheme,
+        decay: DecayModel,
+        *,
+        threshold: float,
+        search_order: tuple[str, ...],
+        search_passes: int = 2,
+        name: str = "observation_decision",
+    ) -> None:
+        super().__init__(name)
+        self._scheme = scheme
+        self._view = KnowledgeView(decay)
+        self._threshold = threshold
+        self._search_order = search_order
+        self._search_passes = search_passes
+        self._pending: dict[Key, ObservationGoal] = {}
+        self._created_at_s: dict[str, float] = {}
+        self._passes: dict[str, int] = {}
+        self._steps: tuple[TaskStep, ...] = ()
+        self._count = 0
+
+    def on_start(self) -> None:
+        self.on_payload(topics.PLAN_SEQUENCE, TaskSequence, self._on_sequence)
+        self.on_payload(topics.OBSERVATION_NEED, ObservationNeed, self._on_need)
+        self.on_payload(topics.OBSERVATION_OUTCOME, ObservationOutcome, self._on_outcome)
+        self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
+        self.on_payload(topics.KNOWLEDGE_STALE, StaleFact, self._on_stale)
+
+    # --- Algorithm 1 --------------------------------------------------------------------------
+
+    def _on_sequence(self, seq: TaskSequence) -> None:
+        self._steps = seq.steps
+        now = self.now_s()
+        for kind, target, step in self._scheme.offline_observations(
+            seq.steps, self._view, now, self._threshold
+        ):
+            self._ensure(kind, target, step, blocking=False, reason=f"Algorithm 1 over {seq.plan_id}")
+        needed = self._needed_targets()
+        for key, goal in list(self._pending.items()):
+            if not goal.blocking and key not in needed:
+                self._withdraw(key, f"plan {seq.plan_id} no longer needs {goal.target}")
+
+    def _needed_targets(self) -> set[Key]:
+        needed: set[Key] = set()
+        for step in self._steps:
+            for obj in step.missing:
+                needed.add(_key(ObservationKind.SEARCH, Fact("on", (obj, "?"))))
+            for fact in step.preconditions:
+                needed.add(_key(ObservationKind.VERIFY, fact))
+                needed.add(_key(ObservationKind.SEARCH, fact))
+        return needed
+
+    # --- requests from task execution agents --------------------------------------------------
+
+    def _on_need(self, need: ObservationNeed) -> None:
+        if need.missing is not None:
+            target = Fact("on", (need.missing, "?"))
+            self._ensure(ObservationKind.SEARCH, target, need.step, blocking=True,
+                         reason=f"{need.step.behavior} {need.step.step_id} waits: place unknown")
+        elif need.fact is not None:
+            self._ensure(ObservationKind.VERIFY, need.fact, need.step, blocking=True,
+                         reason=f"{need.step.behavior} {need.step.step_id} waits to verify")
+
+    # --- Algorithms 2 and 3 -------------------------------------------------------------------
+
+    def _on_outcome(self, outcome: ObservationOutcome) -> None:
+        key = _key(outcome.kind, outcome.target)
+        goal = self._pending.get(key)
+        if goal is None or goal.obs_id != outcome.obs_id:
+            return
+        result = outcome.result
+        if result in (ObservationResult.CONFIRMED, ObservationResult.FOUND):
+            del self._pending[key]
+        elif result is ObservationResult.REFUTED:
+            del self._pending[key]
+            self._after_refuted(goal, outcome.reason)
+        elif result is ObservationResult.NOT_FOUND:
+            del self._pending[key]
+            book = goal.target.args[0]
+            passes = self._passes.get(book, 0) + 1
+            self._passes[book] = passes
+            if passes < self._search_passes:
+                self._ensure(ObservationKind.SEARCH, goal.target, None, blocking=goal.blocking,
+                             reason=f"pass {passes + 1}: {book} may have moved meanwhile",
+                             for_step=goal.for_step)
+            else:
+                self.decide(f"give up on {book}", f"not found in {passes} full searches")
+                self.publish(topics.OBSERVATION_EXHAUSTED, outcome)
+
+    def _after_refuted(self, goal: ObservationGoal, reason: str) -> None:
+        book = goal.target.args[0]
+        if not self._scheme.searches_after_refuted_verify:
+            return
+        # The outcome may arrive before the knowledge change it caused: a belief in the very
+        # fact that was refuted does not count as knowing where the book is.
+        if self._view.place_of(book) not in (None, goal.target.args[1]):
+            return
+        self._ensure(ObservationKind.SEARCH, Fact("on", (book, "?")), None, blocking=goal.blocking,
+                     reason=f"Algorithm 2: verify of {goal.target} refuted ({reason})",
+                     for_step=goal.for_step)
+
+    def _on_stale(self, stale: StaleFact) -> None:
+        if not self._scheme.verifies_on_decay:
+            return
+        for step in self._steps:
+            if stale.fact in step.preconditions:
+                self._ensure(ObservationKind.VERIFY, stale.fact, step, blocking=False,
+                             reason=f"Algorithm 3: confidence {stale.confidence:.2f} "
+                                    f"< {self._threshold}")
+                return
+
+    def _on_knowledge(self, delta: KnowledgeDelta) -> None:
+        self._view.apply(delta)
+        for key, goal in list(self._pending.items()):
+            book = goal.target.args[0]
+            if goal.kind is ObservationKind.SEARCH:
+                place = self._view.place_of(book)
+                if place is not None:
+                    self._withdraw(key, f"{book} is now known on {place}")
+                continue
+            belief = self._view.belief(goal.target)
+            if belief is None:
+                self._withdraw(key, f"another observation settled {goal.target}")
+                self._after_refuted(goal, "another observation")
+            elif (
+                belief.source is Source.OBSERVED
+                and belief.observed_at_s >= self._created_at_s.get(goal.obs_id, 0.0)
+                and goal.obs_id in self._created_at_s
+            ):
+                self._withdraw(key, f"another observation confirmed {goal.target}")
+
+    # --- bookkeeping --------------------------------------------------------------------------
+
+    def _ensure(
+        self,
+        kind: ObservationKind,
+        target: Fact,
+        step: TaskStep | None,
+        *,
+        blocking: bool,
+        reason: str,
+        for_step: str | None = None,
+    ) -> None:
+        key = _key(kind, target)
+        step_id = step.step_id if step is not None else for_step
+        existing = self._pending.get(key)
+        if existing is not None:
+            if blocking and not existing.blocking:
+                goal = ObservationGoal(existing.obs_id, kind, existing.target, existing.places,
+                                       step_id or existing.for_step, True, reason)
+                self._pending[key] = goal
+                self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
+            return
+        self._count += 1
+        if kind is ObservationKind.VERIFY:
+            places: tuple[str, ...] = (target.args[1],)
+            target_fact = target
+        else:
+            places = self._search_order
+            target_fact = Fact("on", (target.args[0], "?"))
+        goal = ObservationGoal(f"{kind}-{self._count}", kind, target_fact, places, step_id,
+                               blocking, reason)
+        self._pending[key] = goal
+        self._created_at_s[goal.obs_id] = self.now_s()
+        self.decide(f"{kind} {target_fact}", reason)
+        self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
+
+    def _withdraw(self, key: Key, reason: str) -> None:
+        goal = self._pending.pop(key)
+        self.decide(f"withdraw {goal.obs_id}", reason)
+        self.publish(topics.observation_withdraw(goal.kind), ObservationWithdrawal(goal.obs_id, reason))

@@ -1,0 +1,466 @@
+"""Observation execution agents, one per observation kind (search, verify).
+
+Each holds the observations assigned to it and decides *when* to run them: right away when a
+task behavior waits for the result (blocking), or, if the scheme is opportunistic, while the robot
+drives a task route and a detour to a viewpoint of the target place is cheap. It asks the
+scheduler for the robot, drives to the viewpoint, scans, reports every marker seen and every place
+covered to knowledge management, and releases the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from activeobs.agents.knowledge_view import KnowledgeView
+from activeobs.agents.map_services import MapServices
+from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
+from activeobs.domain.facts import Fact
+from activeobs.knowledge.decay import DecayModel
+from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillResult, SkillState
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.messages import (
+    BehaviorEvent,
+    BridgedFeedback,
+    BridgedResult,
+    Envelope,
+    KnowledgeDelta,
+    KnowledgeUpdate,
+    ObservationAssignment,
+    ObservationOutcome,
+    ObservationResult,
+    ObservationWithdrawal,
+    ScheduleRelease,
+    ScheduleReply,
+    ScheduleRequest,
+    StepState,
+    StepStatus,
+)
+from activeobs.runtime.skill_client import SkillClient
+from activeobs.schemes.base import ObservationScheme
+
+NAVIGATION = frozenset({"goto_shelf", "goto_table"})
+AT_VIEWPOINT_M = 0.05
+
+
+@dataclass(frozen=True)
+class Opportunity:
+    """A candidate observation during a task route, with its cost."""
+
+    obs_id: str
+    place: str
+    viewpoint: Pose2D
+    travel_s: float
+    work_s: float
+    detour_s: float
+
+
+@dataclass
+class _Run:
+    goal: ObservationGoal
+    request_id: str
+    behavior_id: str
+    places: list[str]
+    blocking: bool
+    first_viewpoint: Pose2D | None
+    skill_id: str | None = None
+    place: str | None = None
+    scanned: list[str] = field(default_factory=list)
+    stopping: str = ""  # set when preempted or withdrawn: finish at the next skill result
+
+
+class ObservationExecAgent(Agent):
+    def __init__(
+        self,
+        kind: ObservationKind,
+        scheme: ObservationScheme,
+        decay: DecayModel,
+        services: MapServices,
+        *,
+        threshold: float,
+        max_detour_s: float,
+        limit_s: float | None,
+        trigger_period_s: float = 1.0,
+        retry_after_s: float = 2.0,
+    ) -> None:
+        super().__init__(f"observation_exec.{kind}")
+        self.kind = kind
+        self._scheme = scheme
+        self._view = KnowledgeView(decay)
+        self._map = services
+        self._threshold = threshold
+        self._max_detour_s = max_detour_s
+        self._limit_s = limit_s
+        self._period_s = trigger_period_s
+        self._retry_after_s = retry_after_s
+        self._skills = SkillClient(self)
+        self._pending: dict[str, ObservationGoal] = {}
+        self._scanned: dict[str, set[str]] = {}
+        self._pose: Pose2D | None = None
+        self._nav: TaskStep | None = None  # the task navigation now driving, if any
+        self._waiting: set[str] = set()  # task steps waiting for knowledge
+        self._request: ScheduleRequest | None = None
+        self._planned: tuple[ObservationGoal, list[str], Pose2D | None] | None = None
+        self._run: _Run | None = None
+        self._runs = 0
+        self._requests = 0
+        self._next_eval_s = 0.0
+        self._retry_at_s: dict[str, float] = {}
+        self._others_running: set[str] = set()
+        self._running_steps: set[str] = set()  # task steps that have the robot
+
+    def on_start(self) -> None:
+        self._skills.start()
+        self.on_payload(topics.observation_assign(self.kind), ObservationAssignment, self._assign)
+        self.on_payload(
+            topics.observation_withdraw(self.kind), ObservationWithdrawal, self._withdraw
+        )
+        self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._view.apply)
+        self.on_payload(topics.STEP_STATUS, StepStatus, self._on_step)
+        self.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
+        self.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_robot_result)
+        self.on_payload(topics.schedule_preempt(self.name), ScheduleRequest, self._on_preempt)
+        self.on_payload(topics.TRACE_BEHAVIOR, BehaviorEvent, self._on_behavior)
+
+    # --- bookkeeping --------------------------------------------------------------------------
+
+    def _assign(self, msg: ObservationAssignment) -> None:
+        self._pending[msg.goal.obs_id] = msg.goal
+        self._scanned.setdefault(msg.goal.obs_id, set())
+
+    def _withdraw(self, msg: ObservationWithdrawal) -> None:
+        self._pending.pop(msg.obs_id, None)
+        self._retry_at_s.pop(msg.obs_id, None)
+        run = self._run
+        if run is not None and run.goal.obs_id == msg.obs_id and not run.stopping:
+            run.stopping = f"withdrawn: {msg.reason}"
+            if run.skill_id is not None:
+                self._skills.control(run.skill_id, "cancel")
+            else:
+                self._finish(ObservationResult.ABORTED, run.stopping)
+
+    def _on_step(self, status: StepStatus) -> None:
+        step = status.step
+        if status.state is StepState.WAITING:
+            self._waiting.add(step.step_id)
+        else:
+            self._waiting.discard(step.step_id)
+        if status.state in (StepState.STARTED, StepState.SUSPENDED, StepState.RESUMED):
+            self._running_steps.add(step.step_id)
+        else:
+            self._running_steps.discard(step.step_id)
+        if step.behavior in NAVIGATION:
+            if status.state in (StepState.STARTED, StepState.RESUMED):
+                self._nav = step
+            elif status.state is not StepState.SUSPENDED:
+                self._nav = None
+
+    def _on_behavior(self, event: BehaviorEvent) -> None:
+        # While another observation agent has the robot, asking would only be denied.
+        if event.category != "observation" or event.name == str(self.kind):
+            return
+        if event.event == "start":
+            self._others_running.add(event.behavior_id)
+        else:
+            self._others_running.discard(event.behavior_id)
+
+    def _on_feedback(self, msg: BridgedFeedback) -> None:
+        self._pose = msg.feedback.pose
+
+    def _on_robot_result(self, msg: BridgedResult) -> None:
+        self._pose = msg.result.pose
+
+    # --- when to observe ----------------------------------------------------------------------
+
+    def _candidates(self, goal: ObservationGoal) -> list[str]:
+        if goal.kind is ObservationKind.VERIFY:
+            return list(goal.places)
+        scanned = self._scanned.get(goal.obs_id, set())
+        book = goal.target.args[0]
+        now = self.now_s()
+        places = []
+        for place in goal.places:
+            if place in scanned:
+                continue
+            if self._scheme.uses_negative_knowledge and self._view.known_absent(
+                Fact("on", (book, place)), now, self._threshold
+            ):
+                continue
+            places.append(place)
+        return places
+
+    def on_idle(self, now_s: float) -> None:
+        if (
+            self._run is not None
+            or self._request is not None
+            or self._pose is None
+            or self._others_running
+        ):
+            return
+        for goal in list(self._pending.values()):
+            if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
+                continue
+            if self._is_blocking(goal):
+                self._request_blocking(goal)
+                return
+        if not self._scheme.opportunistic or self._nav is None or now_s < self._next_eval_s:
+            return
+        self._next_eval_s = now_s + self._period_s
+        best = self.best_opportunity(now_s)
+        if best is not None:
+            goal = self._pending[best.obs_id]
+            self._send_request(goal, [best.place], best.viewpoint, best.travel_s, best.work_s, False)
+
+    def _is_blocking(self, goal: ObservationGoal) -> bool:
+        """A task step waits for this observation, or it was asked for while nothing runs."""
+        if goal.for_step is not None and goal.for_step in self._waiting:
+            return True
+        return goal.blocking and not self._running_steps
+
+    def best_opportunity(self, now_s: float) -> Opportunity | None:
+        """The cheapest detour from the current route to observe a pending target."""
+        nav, pose = self._nav, self._pose
+        if nav is None or pose is None or nav.target_place is None:
+            return None
+        goal_pose = self._map.access_pose(nav.target_place)
+        direct_s = self._map.travel_s(pose, goal_pose)
+        best: Opportunity | None = None
+        for goal in self._pending.values():
+            if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
+                continue
+            for place in self._candidates(goal):
+                for vp in self._map.viewpoints(place):
+                    work_s = self._map.scan_work_s(vp, place)
+                    # Cheap bounds first: most viewpoints are far from the route.
+                    lower_to = self._map.lower_bound_s(pose, vp)
+                    if self._limit_s is not None and lower_to + work_s > self._limit_s:
+                        continue
+                    lower = lower_to + work_s + self._map.lower_bound_s(vp, goal_pose) - direct_s
+                    if lower > self._max_detour_s or (best is not None and lower >= best.detour_s):
+                        continue
+                    travel_s = self._map.travel_s(pose, vp)
+                    if self._limit_s is not None and travel_s + work_s > self._limit_s:
+                        continue
+                    detour_s = travel_s + work_s + self._map.travel_s(vp, goal_pose) - direct_s
+                    if detour_s > self._max_detour_s:
+                        continue
+                    if best is None or detour_s < best.detour_s:
+                        best = Opportunity(goal.obs_id, place, vp, travel_s, work_s, detour_s)
+        return best
+
+    def _request_blocking(self, goal: ObservationGoal) -> None:
+        places = self._candidates(goal)
+        if not places:
+            self._outcome(goal, ObservationResult.NOT_FOUND, "no candidate place left", ())
+            self._pending.pop(goal.obs_id, None)
+            return
+        pose = self._pose
+        assert pose is not None
+        vp, travel_s = self._nearest_viewpoint(pose, places[0])
+        work_s = self._map.scan_work_s(vp, places[0]) if vp is not None else 0.0
+        self._send_request(goal, places, vp, travel_s, work_s, True)
+
+    def _nearest_viewpoint(self, pose: Pose2D, place: str) -> tuple[Pose2D | None, float]:
+        best: tuple[Pose2D | None, float] = (None, math.inf)
+        for vp in self._map.viewpoints(place):
+            if self._map.lower_bound_s(pose, vp) >= best[1]:
+                continue
+            travel_s = self._map.travel_s(pose, vp)
+            if travel_s < best[1]:
+                best = (vp, travel_s)
+        return best
+
+    def _send_request(
+        self,
+        goal: ObservationGoal,
+        places: list[str],
+        viewpoint: Pose2D | None,
+        travel_s: float,
+        work_s: float,
+        blocking: bool,
+    ) -> None:
+        self._requests += 1
+        request = ScheduleRequest(
+            f"{self.name}/{self._requests}",
+            self.name,
+            goal.obs_id,
+            self.kind,
+            travel_s,
+            work_s,
+            viewpoint,
+            blocking,
+            self.now_s(),
+        )
+        self._request = request
+        self._planned = (goal, places, viewpoint)
+        self.bus.request(topics.SCHEDULE_REQUEST, request, sender=self.name, on_reply=self._reply)
+
+    def _reply(self, envelope: Envelope) -> None:
+        reply = envelope.payload
+        if not isinstance(reply, ScheduleReply):
+            raise TypeError(f"expected ScheduleReply, got {type(reply).__name__}")
+        request, planned = self._request, self._planned
+        self._request, self._planned = None, None
+        if request is None or planned is None or reply.request_id != request.request_id:
+            return
+        goal, places, viewpoint = planned
+        if not reply.granted:
+            self._retry_at_s[goal.obs_id] = self.now_s() + self._retry_after_s
+            return
+        if goal.obs_id not in self._pending:  # withdrawn while we asked
+            self.publish(topics.SCHEDULE_RELEASE, ScheduleRelease(request.request_id, self.now_s()))
+            return
+        self._runs += 1
+        self._run = _Run(
+            goal, request.request_id, f"{goal.obs_id}.{self._runs}", places, request.blocking,
+            viewpoint,
+        )
+        self._event("start", f"{'blocking' if request.blocking else 'on the way'}: {reply.reason}")
+        self._next_place()
+
+    # --- doing it -----------------------------------------------------------------------------
+
+    def _next_place(self) -> None:
+        run = self._run
+        assert run is not None
+        if not run.places:
+            result = (
+                ObservationResult.NOT_FOUND
+                if run.goal.kind is ObservationKind.SEARCH and not self._candidates(run.goal)
+                else ObservationResult.PARTIAL
+            )
+            self._finish(result, "candidates scanned")
+            return
+        place = run.places.pop(0)
+        run.place = place
+        pose = self._pose
+        assert pose is not None
+        viewpoint = run.first_viewpoint
+        run.first_viewpoint = None
+        if viewpoint is None:
+            viewpoint, _ = self._nearest_viewpoint(pose, place)
+        if viewpoint is None:
+            self._scanned.setdefault(run.goal.obs_id, set()).add(place)
+            self._next_place()
+            return
+        if pose.distance_to(viewpoint) <= AT_VIEWPOINT_M:
+            self._scan(place)
+        else:
+            run.skill_id = self._skills.send(NavigateGoal(pose=viewpoint), self._on_nav_done)
+
+    def _on_nav_done(self, result: SkillResult) -> None:
+        run = self._run
+        if run is None:
+            return
+        run.skill_id = None
+        if run.stopping:
+            self._finish(ObservationResult.ABORTED, run.stopping)
+            return
+        assert run.place is not None
+        if result.state is not SkillState.SUCCEEDED:
+            self._scanned.setdefault(run.goal.obs_id, set()).add(run.place)
+            self._next_place()
+            return
+        self._scan(run.place)
+
+    def _scan(self, place: str) -> None:
+        run = self._run
+        assert run is not None
+        run.skill_id = self._skills.send(ScanGoal(place=place), self._on_scan_done)
+
+    def _on_scan_done(self, result: SkillResult) -> None:
+        run = self._run
+        if run is None:
+            return
+        run.skill_id = None
+        scan = result.scan
+        if scan is None or result.state is not SkillState.SUCCEEDED:
+            self._finish(ObservationResult.ABORTED, f"scan failed: {result.reason}")
+            return
+        self.publish(
+            topics.KNOWLEDGE_UPDATE,
+            KnowledgeUpdate(scan.t_s, f"{run.goal.kind} {run.goal.obs_id}", scan=scan),
+        )
+        goal = run.goal
+        book = goal.target.args[0]
+        assert run.place is not None
+        run.scanned.append(run.place)
+        covered = set(scan.places_covered) | {run.place}
+        self._scanned.setdefault(goal.obs_id, set()).update(covered)
+        seen_at = [s.place for s in scan.sightings if s.book == book]
+        if goal.kind is ObservationKind.VERIFY:
+            place = goal.target.args[1]
+            if place in seen_at:
+                self._finish(ObservationResult.CONFIRMED, f"{book} seen on {place}")
+            elif place in scan.places_covered:
+                where = f", seen on {seen_at[0]}" if seen_at else ""
+                self._finish(ObservationResult.REFUTED, f"{book} not on {place}{where}")
+            else:
+                self._finish(ObservationResult.ABORTED, f"{place} not covered by the scan")
+            return
+        if seen_at:
+            self._finish(ObservationResult.FOUND, f"{book} seen on {seen_at[0]}", seen_at[0])
+        elif run.stopping:
+            self._finish(ObservationResult.ABORTED, run.stopping)
+        elif run.blocking:
+            run.places = [p for p in run.places if p in self._candidates(goal)]
+            self._next_place()
+        else:
+            self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}")
+
+    def _on_preempt(self, request: ScheduleRequest) -> None:
+        run = self._run
+        if run is None or run.request_id != request.request_id or run.stopping:
+            return
+        run.stopping = "preempted by the scheduler to keep the task behavior's deadline"
+        if run.skill_id is not None:
+            self._skills.control(run.skill_id, "cancel")
+
+    def _finish(self, result: ObservationResult, reason: str, found_at: str | None = None) -> None:
+        run = self._run
+        assert run is not None
+        goal = run.goal
+        self._event("fail" if result is ObservationResult.ABORTED else "end", reason)
+        self._run = None
+        if result in (
+            ObservationResult.CONFIRMED,
+            ObservationResult.REFUTED,
+            ObservationResult.FOUND,
+            ObservationResult.NOT_FOUND,
+        ):
+            self._pending.pop(goal.obs_id, None)
+        self.publish(topics.SCHEDULE_RELEASE, ScheduleRelease(run.request_id, self.now_s()))
+        self._outcome(goal, result, reason, tuple(run.scanned), found_at)
+
+    def _outcome(
+        self,
+        goal: ObservationGoal,
+        result: ObservationResult,
+        reason: str,
+        scanned: tuple[str, ...],
+        found_at: str | None = None,
+    ) -> None:
+        self.publish(
+            topics.OBSERVATION_OUTCOME,
+            ObservationOutcome(
+                goal.obs_id, goal.kind, goal.target, result, self.now_s(), scanned, found_at, reason
+            ),
+        )
+
+    def _event(self, event: str, reason: str) -> None:
+        run = self._run
+        assert run is not None
+        self.publish(
+            topics.TRACE_BEHAVIOR,
+            BehaviorEvent(
+                run.behavior_id,
+                "observation",
+                str(self.kind),
+                (str(run.goal.target), *run.goal.places),
+                event,
+                self.now_s(),
+                reason,
+                self._limit_s,
+            ),
+        )

@@ -1,0 +1,243 @@
+"""Task decision agent: plans the task behavior sequence from knowledge and goals.
+
+It builds a planning problem from its replica of the knowledge base, solves it through a
+`TaskPlanner` (PDDL, unified-planning), and publishes the sequence. It replans only when knowledge
+changes something the remaining plan depends on (a precondition no longer believed, a missing
+object found) or a task behavior fails, and at most once per instant: changes that arrive
+together are planned for together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from activeobs.agents.knowledge_view import KnowledgeView
+from activeobs.domain.behaviors import TaskStep
+from activeobs.domains.library import LibraryDomain, PlanningState
+from activeobs.knowledge.decay import DecayModel
+from activeobs.planning.engines import TaskPlanner
+from activeobs.planning.result import PlanStatus
+from activeobs.robot.skills import NavigateGoal
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.schemes.base import ObservationScheme
+from activeobs.runtime.messages import (
+    BridgedFeedback,
+    BridgedResult,
+    KnowledgeDelta,
+    ObservationOutcome,
+    RunFinished,
+    StepState,
+    StepStatus,
+    TaskSequence,
+)
+from activeobs.world.pose import Pose2D
+
+TravelCost = Callable[[str, str, Pose2D], float]
+
+
+class TaskDecisionAgent(Agent):
+    def __init__(
+        self,
+        domain: LibraryDomain,
+        planner: TaskPlanner,
+        scheme: ObservationScheme,
+        decay: DecayModel,
+        travel_cost_s: TravelCost,
+        *,
+        tasks: tuple[tuple[str, str], ...],
+        start_pose: Pose2D,
+        planner_timeout_s: float = 10.0,
+        name: str = "task_decision",
+    ) -> None:
+        super().__init__(name)
+        self._domain = domain
+        self._scheme = scheme
+        self._planner = planner
+        self._view = KnowledgeView(decay)
+        self._travel = travel_cost_s
+        self._timeout_s = planner_timeout_s
+        self._goals: dict[str, str] = dict(tasks)
+        self._delivered: list[str] = []
+        self._abandoned: list[str] = []
+        self._holding: str | None = None
+        self._at: str = "here"
+        self._pose = start_pose
+        self._running: StepStatus | None = None
+        self._remaining: tuple[TaskStep, ...] = ()
+        self._replan_reasons: list[str] = []
+        self._plans = 0
+        self._finished = False
+        self._holding_back = False
+        self.planning_times_s: list[float] = []
+
+    def on_start(self) -> None:
+        self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
+        self.on_payload(topics.STEP_STATUS, StepStatus, self._on_status)
+        self.on_payload(topics.OBSERVATION_EXHAUSTED, ObservationOutcome, self._on_exhausted)
+        self.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
+        self.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
+
+    # --- what the plan depends on -------------------------------------------------------------
+
+    def _on_knowledge(self, delta: KnowledgeDelta) -> None:
+        self._view.apply(delta)
+        if delta.snapshot and self._plans == 0:
+            self._replan_reasons.append("initial plan")
+            return
+        running = self._running
+        steps = list(self._remaining)
+        if running is not None and running.state is StepState.WAITING:
+            steps.insert(0, running.step)
+        for step in steps:
+            for fact in step.preconditions:
+                if not self._view.believed(fact):
+                    self._replan_reasons.append(f"{fact} no longer believed")
+            for obj in step.missing:
+                place = self._view.place_of(obj)
+                if place is not None:
+                    self._replan_reasons.append(f"{obj} found on {place}")
+
+    def _on_status(self, status: StepStatus) -> None:
+        step = status.step
+        if status.state in (StepState.WAITING, StepState.STARTED):
+            self._running = status
+            self._remaining = tuple(s for s in self._remaining if s.step_id != step.step_id)
+        elif status.state is StepState.SUCCEEDED:
+            self._running = None
+            self._apply_success(step)
+            if not self._goals:
+                self._finish(True, "every delivery is done")
+        elif status.state is StepState.FAILED:
+            self._running = None
+            self._at = "here"
+            self._replan_reasons.append(f"{step.behavior} {step.step_id} failed: {status.reason}")
+        elif status.state is StepState.WITHDRAWN and self._running is not None:
+            if self._running.step.step_id == step.step_id:
+                self._running = None
+
+    def _apply_success(self, step: TaskStep) -> None:
+        if step.behavior in ("goto_shelf", "goto_table") and step.target_place is not None:
+            self._at = step.target_place
+        elif step.behavior == "fetch":
+            self._holding = step.args[0]
+        elif step.behavior == "place":
+            book = step.args[0]
+            self._holding = None
+            self._goals.pop(book, None)
+            self._delivered.append(book)
+
+    def _on_exhausted(self, outcome: ObservationOutcome) -> None:
+        book = outcome.target.args[0]
+        if book in self._goals and book != self._holding:
+            del self._goals[book]
+            self._abandoned.append(book)
+            self._replan_reasons.append(f"{book} could not be found; its delivery is dropped")
+
+    def _on_feedback(self, msg: BridgedFeedback) -> None:
+        self._pose = msg.feedback.pose
+        if not isinstance(msg.goal, NavigateGoal) or msg.goal.place is None:
+            self._at = "here"  # an observation moved the robot off the plan's places
+
+    def _on_result(self, msg: BridgedResult) -> None:
+        self._pose = msg.result.pose
+
+    # --- planning -----------------------------------------------------------------------------
+
+    def on_idle(self, now_s: float) -> None:
+        if self._finished or not self._replan_reasons:
+            return
+        reasons = list(dict.fromkeys(self._replan_reasons))
+        self._replan_reasons.clear()
+        if not self._goals:
+            self._finish(not self._abandoned, "no deliveries left")
+            return
+        if self._plans and not self._scheme.replans_while_object_missing:
+            missing = [b for b in self._goals if b != self._holding and
+                       self._view.place_of(b) is None]
+            if missing:
+                # Hold the plan: the search for the missing book goes first.
+                self._replan_reasons.extend(reasons)
+                if not self._holding_back:
+                    self._holding_back = True
+                    self.decide("hold the plan", f"{', '.join(missing)} must be found first")
+                return
+        self._holding_back = False
+        self._plan("; ".join(reasons))
+
+    def _state(self) -> PlanningState:
+        """The state the next plan starts from: after the running step, if it will finish."""
+        at, holding = self._at, self._holding
+        running = self._running
+        if running is not None and running.state is not StepState.WAITING:
+            step = running.step
+            if step.behavior in ("goto_shelf", "goto_table") and step.target_place is not None:
+                at = step.target_place
+            elif step.behavior == "fetch":
+                holding = step.args[0]
+            elif step.behavior == "place":
+                holding = None
+        placed: dict[str, str] = {}
+        unlocated: list[str] = []
+        for book in self._goals:
+            if book == holding:
+                continue
+            place = self._view.place_of(book)
+            if place is None:
+                unlocated.append(book)
+            else:
+                placed[book] = place
+        goals = {b: t for b, t in self._goals.items() if not self._delivered_pending(b, running)}
+        return PlanningState(
+            robot_at=at,
+            holding=holding,
+            book_places=placed,
+            goals=goals,
+            unlocated=tuple(unlocated),
+        )
+
+    @staticmethod
+    def _delivered_pending(book: str, running: StepStatus | None) -> bool:
+        return (
+            running is not None
+            and running.state is not StepState.WAITING
+            and running.step.behavior == "place"
+            and running.step.args[0] == book
+        )
+
+    def _plan(self, reason: str) -> None:
+        state = self._state()
+        self._plans += 1
+        plan_id = f"p{self._plans}"
+        pose = self._pose
+
+        def cost(a: str, b: str) -> float:
+            return self._travel(a, b, pose)
+
+        result, steps = self._domain.plan(
+            state, cost, self._planner, timeout_s=self._timeout_s, plan_id=plan_id
+        )
+        self.planning_times_s.append(result.planning_time_s)
+        if result.status is not PlanStatus.SOLVED:
+            self._finish(False, f"planning failed ({result.status}): {result.message}")
+            return
+        self._remaining = steps
+        self.decide(
+            f"plan {plan_id}: {len(steps)} steps",
+            f"{reason}; planned in {result.planning_time_s * 1000:.0f} ms by {result.engine}",
+        )
+        self.publish(topics.PLAN_SEQUENCE, TaskSequence(plan_id, self.now_s(), steps, reason))
+        if not steps and not self._goals:
+            self._finish(True, "nothing to do")
+
+    def _finish(self, success: bool, reason: str) -> None:
+        if self._finished:
+            return
+        self._finished = True
+        if self._abandoned:
+            success = False
+            reason = f"{reason}; not delivered: {', '.join(self._abandoned)}"
+        self.publish(
+            topics.RUN_FINISHED,
+            RunFinished(self.now_s(), success, tuple(self._delivered), reason),
+        )

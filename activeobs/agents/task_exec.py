@@ -1,0 +1,252 @@
+"""Task execution agents, one per task behavior kind (go to bookshelf, go to table, fetch, place).
+
+Each watches its step's preconditions against knowledge: when one is missing (or, as the scheme
+says, stale) it asks for an observation decision and waits; when scheduled and satisfied it
+drives the robot; it reports effects to knowledge management and its state to everyone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from activeobs.agents.knowledge_view import KnowledgeView
+from activeobs.domain.behaviors import TaskStep
+from activeobs.domain.facts import Fact
+from activeobs.knowledge.decay import DecayModel
+from activeobs.robot.skills import (
+    FetchGoal,
+    NavigateGoal,
+    PlaceGoal,
+    SkillGoal,
+    SkillResult,
+    SkillState,
+)
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.messages import (
+    BehaviorEvent,
+    KnowledgeDelta,
+    KnowledgeUpdate,
+    ObservationNeed,
+    SkillStateUpdate,
+    StepCommand,
+    StepState,
+    StepStatus,
+)
+from activeobs.runtime.skill_client import SkillClient
+from activeobs.schemes.base import ObservationScheme, PreconditionGate
+
+
+NAVIGATION = frozenset({"goto_shelf", "goto_table"})
+
+
+@dataclass
+class _Active:
+    step: TaskStep
+    dispatched_at_s: float
+    goal_id: str | None = None
+    suspended: bool = False
+    asked: bool = False  # an observation need was sent for the current wait
+
+
+class TaskExecAgent(Agent):
+    """Executes one behavior kind. `observes_before` says whether the scheme's precondition
+    gate applies right before this behavior (it does for fetch, where the robot stands in front
+    of the shelf; a navigation only refuses to start toward a missing fact)."""
+
+    def __init__(
+        self,
+        behavior: str,
+        scheme: ObservationScheme,
+        decay: DecayModel,
+        *,
+        threshold: float,
+        observes_before: bool,
+    ) -> None:
+        super().__init__(f"task_exec.{behavior}")
+        self.behavior = behavior
+        self._scheme = scheme
+        self._view = KnowledgeView(decay)
+        self._threshold = threshold
+        self._observes_before = observes_before
+        self._skills = SkillClient(self)
+        self._active: _Active | None = None
+
+    def on_start(self) -> None:
+        self._skills.start()
+        self.on_payload(topics.task_command(self.behavior), StepCommand, self._on_command)
+        self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
+
+    # --- commands from the scheduler ----------------------------------------------------------
+
+    def _on_command(self, command: StepCommand) -> None:
+        if command.op == "dispatch":
+            self._active = _Active(command.step, self.now_s())
+            self._try_start()
+            return
+        active = self._active
+        if active is None or active.step.step_id != command.step.step_id:
+            return
+        if command.op == "withdraw":
+            if active.goal_id is not None:
+                self._skills.control(active.goal_id, "cancel")
+            self._active = None
+            self._status(active.step, StepState.WITHDRAWN, command.reason)
+        elif command.op == "suspend" and active.goal_id is not None:
+            self._skills.control(active.goal_id, "suspend")
+        elif command.op == "resume" and active.goal_id is not None:
+            self._skills.control(active.goal_id, "resume")
+
+    # --- preconditions ------------------------------------------------------------------------
+
+    def _on_knowledge(self, delta: KnowledgeDelta) -> None:
+        self._view.apply(delta)
+        active = self._active
+        if active is None:
+            return
+        if active.goal_id is None:
+            self._try_start()
+        else:
+            # A navigation toward a fact that no longer holds is pointless: stop it, even while
+            # an observation has suspended it.
+            lost = [f for f in active.step.preconditions if not self._view.believed(f)]
+            if lost and self.behavior in NAVIGATION:
+                self._skills.control(active.goal_id, "cancel")
+                active.goal_id = None
+                self._active = None
+                reason = f"precondition {lost[0]} no longer holds"
+                self._event(active.step, "cancel", reason)
+                self._status(active.step, StepState.FAILED, reason)
+
+    def _blocking_precondition(self, step: TaskStep) -> tuple[Fact | None, str | None, bool, str]:
+        """What keeps the step from starting: (fact, missing object, verify now, reason)."""
+        for obj in step.missing:
+            return None, obj, False, f"the place of {obj} is unknown"
+        now = self.now_s()
+        gate = self._scheme.gate if self._observes_before else PreconditionGate.MISSING
+        for fact in step.preconditions:
+            belief = self._view.belief(fact)
+            if belief is None:
+                return fact, fact.args[0], False, f"{fact} is not known"
+            if gate is PreconditionGate.CONFIDENT:
+                conf = self._view.confidence(fact, now)
+                if conf < self._threshold:
+                    return fact, None, False, f"{fact} has confidence {conf:.2f} < {self._threshold}"
+            elif gate is PreconditionGate.VERIFY:
+                active = self._active
+                assert active is not None
+                if belief.observed_at_s < active.dispatched_at_s:
+                    return fact, None, True, f"{fact} must be verified before {step.behavior}"
+        return None, None, False, ""
+
+    def _try_start(self) -> None:
+        active = self._active
+        assert active is not None
+        fact, missing, verify_now, reason = self._blocking_precondition(active.step)
+        if reason:
+            if not active.asked:
+                active.asked = True
+                self._status(active.step, StepState.WAITING, reason)
+                self.publish(
+                    topics.OBSERVATION_NEED,
+                    ObservationNeed(active.step, fact, missing, verify_now, self.now_s()),
+                )
+            return
+        active.goal_id = self._skills.send(
+            self._goal(active.step), self._on_result, self._on_skill_state
+        )
+        self._event(active.step, "start", "preconditions hold")
+        self._status(active.step, StepState.STARTED, "")
+
+    def _goal(self, step: TaskStep) -> SkillGoal:
+        if self.behavior in NAVIGATION:
+            return NavigateGoal(place=step.target_place)
+        if self.behavior == "fetch":
+            return FetchGoal(book=step.args[0], place=step.args[1])
+        if self.behavior == "place":
+            return PlaceGoal(place=step.args[1])
+        raise ValueError(f"no skill for behavior {self.behavior!r}")
+
+    # --- robot --------------------------------------------------------------------------------
+
+    def _on_skill_state(self, update: SkillStateUpdate) -> None:
+        active = self._active
+        if active is None or active.goal_id != update.goal_id:
+            return
+        if update.state is SkillState.SUSPENDED and not active.suspended:
+            active.suspended = True
+            self._event(active.step, "suspend", "an observation has the robot")
+            self._status(active.step, StepState.SUSPENDED, "")
+        elif update.state is SkillState.ACTIVE and active.suspended:
+            active.suspended = False
+            self._event(active.step, "resume", "")
+            self._status(active.step, StepState.RESUMED, "")
+
+    def _on_result(self, result: SkillResult) -> None:
+        active = self._active
+        if active is None or active.goal_id != result.goal_id:
+            return
+        self._active = None
+        step = active.step
+        if result.state is SkillState.SUCCEEDED:
+            self._report_effects(step, result)
+            self._event(step, "end", "")
+            self._status(step, StepState.SUCCEEDED, "")
+        elif result.state is SkillState.FAILED:
+            if self.behavior == "fetch":
+                fact = Fact("on", (step.args[0], step.args[1]))
+                self.publish(
+                    topics.KNOWLEDGE_UPDATE,
+                    KnowledgeUpdate(result.t_s, f"fetch failed: {result.reason}", denied=(fact,)),
+                )
+                # The failure is the reactive trigger: the book must be searched for.
+                self.publish(
+                    topics.OBSERVATION_NEED,
+                    ObservationNeed(step, fact, step.args[0], False, self.now_s()),
+                )
+            self._event(step, "fail", result.reason)
+            self._status(step, StepState.FAILED, result.reason)
+        else:
+            self._event(step, "fail", f"canceled: {result.reason}")
+            self._status(step, StepState.FAILED, f"canceled: {result.reason}")
+
+    def _report_effects(self, step: TaskStep, result: SkillResult) -> None:
+        if self.behavior == "fetch":
+            book, place = step.args[0], step.args[1]
+            update = KnowledgeUpdate(
+                result.t_s,
+                f"fetched {book} from {place}",
+                asserted=(Fact("holding", (book,)),),
+                retracted=(Fact("on", (book, place)),),
+            )
+        elif self.behavior == "place":
+            book, place = step.args[0], step.args[1]
+            update = KnowledgeUpdate(
+                result.t_s,
+                f"placed {book} on {place}",
+                asserted=(Fact("on", (book, place)),),
+                retracted=(Fact("holding", (book,)),),
+            )
+        else:
+            return
+        self.publish(topics.KNOWLEDGE_UPDATE, update)
+
+    # --- reporting ----------------------------------------------------------------------------
+
+    def _status(self, step: TaskStep, state: StepState, reason: str) -> None:
+        self.publish(topics.STEP_STATUS, StepStatus(step, state, self.now_s(), reason))
+
+    def _event(self, step: TaskStep, event: str, reason: str) -> None:
+        self.publish(
+            topics.TRACE_BEHAVIOR,
+            BehaviorEvent(
+                step.step_id,
+                "task",
+                step.behavior,
+                step.args,
+                event,
+                self.now_s(),
+                reason,
+                step.max_duration_s,
+            ),
+        )

@@ -1,0 +1,175 @@
+"""One run: a scenario, a scheme and a seed, with the simulator behind the skill interface.
+
+`run_scenario` wires the six agents of the paper's architecture (plus the robot bridge) onto an
+in-process bus, steps virtual time until the tasks are done, and returns the trace and metrics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from activeobs.agents.knowledge import KnowledgeAgent
+from activeobs.agents.map_services import FloorPlanServices
+from activeobs.agents.observation_decision import ObservationDecisionAgent
+from activeobs.agents.observation_exec import ObservationExecAgent
+from activeobs.agents.scheduler import SchedulerAgent
+from activeobs.agents.task_decision import TaskDecisionAgent
+from activeobs.agents.task_exec import TaskExecAgent
+from activeobs.core.clock import VirtualClock
+from activeobs.domain.behaviors import ObservationKind
+from activeobs.domain.facts import Fact
+from activeobs.domains.library import LibraryDomain
+from activeobs.experiments.metrics import RunMetrics, compute_metrics
+from activeobs.knowledge.base import KnowledgeBase, Source
+from activeobs.knowledge.decay import ExponentialDecay
+from activeobs.planning.engines import make_planner
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.bus import InProcessBus
+from activeobs.runtime.runner import RunOutcome, Runtime
+from activeobs.runtime.skill_server import SkillServer
+from activeobs.runtime.trace import TraceRecorder
+from activeobs.scenario.schema import Scenario
+from activeobs.schemes.base import ObservationScheme
+from activeobs.schemes.registry import get_scheme
+from activeobs.sim.registry import make
+
+TASK_BEHAVIORS = ("goto_shelf", "goto_table", "fetch", "place")
+
+
+@dataclass(frozen=True)
+class RunArtifacts:
+    outcome: RunOutcome
+    metrics: RunMetrics
+    trace: bytes
+    sim_log: str
+    trajectory: tuple[tuple[float, float, float], ...]
+
+
+def initial_knowledge(
+    scenario: Scenario, scheme: ObservationScheme, true_places: dict[str, str | None]
+) -> KnowledgeBase:
+    decay = ExponentialDecay.from_scenario(scenario.knowledge)
+    kb = KnowledgeBase(decay)
+    if scheme.reads_ground_truth:
+        for book, place in sorted(true_places.items()):
+            if place is not None:
+                kb.tell(Fact("on", (book, place)), t_s=0.0, source=Source.INFERRED,
+                        reason="ground truth (oracle)")
+        return kb
+    for prior in scenario.knowledge.prior:
+        kb.tell(
+            Fact("on", (prior.book, prior.place)),
+            t_s=-prior.age_s,
+            source=Source.PRIOR,
+            confidence=prior.confidence,
+            reason="prior knowledge",
+        )
+    return kb
+
+
+def build_agents(
+    scenario: Scenario,
+    scheme: ObservationScheme,
+    services: FloorPlanServices,
+    kb: KnowledgeBase,
+    robot: SkillServer,
+    *,
+    planner: str = "fast-downward",
+) -> list[Agent]:
+    threshold = scenario.knowledge.threshold
+    decay = ExponentialDecay.from_scenario(scenario.knowledge)
+    domain = LibraryDomain.from_scenario(scenario)
+    camera = scenario.camera
+    tasks = tuple((t.book, t.to) for t in scenario.tasks)
+    agents: list[Agent] = [
+        robot,
+        KnowledgeAgent(
+            kb,
+            threshold=threshold,
+            watched_objects=tuple(dict.fromkeys(t.book for t in scenario.tasks)),
+            sighting_confidence=1.0 - camera.false_positive_rate,
+            absence_confidence=1.0 - camera.miss_probability,
+        ),
+        TaskDecisionAgent(
+            domain,
+            make_planner(planner),
+            scheme,
+            decay,
+            services.place_travel_s,
+            tasks=tasks,
+            start_pose=services.floorplan.start_pose,
+        ),
+        ObservationDecisionAgent(
+            scheme,
+            decay,
+            threshold=threshold,
+            search_order=scenario.effective_search_order(),
+        ),
+        SchedulerAgent(services, safety_margin_s=scenario.scheduling.safety_margin_s),
+    ]
+    limits = {ObservationKind.VERIFY: scenario.limits.verify_s,
+              ObservationKind.SEARCH: scenario.limits.search_s}
+    for kind in (ObservationKind.SEARCH, ObservationKind.VERIFY):
+        agents.append(
+            ObservationExecAgent(
+                kind,
+                scheme,
+                decay,
+                services,
+                threshold=threshold,
+                max_detour_s=scenario.scheduling.max_detour_s,
+                limit_s=limits[kind],
+            )
+        )
+    for behavior in TASK_BEHAVIORS:
+        agents.append(
+            TaskExecAgent(
+                behavior, scheme, decay, threshold=threshold, observes_before=behavior == "fetch"
+            )
+        )
+    return agents
+
+
+def run_scenario(
+    scenario: Scenario,
+    scheme: str | ObservationScheme,
+    *,
+    seed: int | None = None,
+    planner: str = "fast-downward",
+    services: FloorPlanServices | None = None,
+    max_time_s: float = 7200.0,
+    trace_feedback: bool = True,
+) -> RunArtifacts:
+    """Run one scheme on one scenario. `services` may be passed to reuse the map's viewpoints."""
+    chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
+    run_seed = scenario.seed if seed is None else seed
+    services = services or FloorPlanServices.from_scenario(scenario)
+    sim = make("library", scenario)
+    sim.reset(seed=run_seed)
+    kb = initial_knowledge(scenario, chosen, sim.ground_truth.book_places())
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    recorder = TraceRecorder(include_feedback=trace_feedback)
+    bus.subscribe("**", recorder, subscriber="trace")
+    agents = build_agents(scenario, chosen, services, kb, SkillServer(sim), planner=planner)
+    runtime = Runtime(
+        clock=clock,
+        bus=bus,
+        agents=agents,
+        world=sim,
+        tick_s=scenario.scheduling.tick_s,
+        max_time_s=max_time_s,
+    )
+    outcome = runtime.run()
+    records = recorder.records()
+    metrics = compute_metrics(
+        records,
+        scheme=chosen.name,
+        seed=run_seed,
+        path_length_m=sim.ground_truth.odometry_m(),
+        end_s=outcome.end_s,
+        messages=outcome.messages,
+        deliveries_planned=len(scenario.tasks),
+    )
+    trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
+    return RunArtifacts(outcome, metrics, recorder.to_bytes(), sim.event_log_jsonl(), trajectory)

@@ -1,0 +1,99 @@
+"""The agent base class. The runtime owns the lifecycle; agents override small hooks.
+
+    class MyAgent(Agent):
+        def on_start(self) -> None:
+            self.subscribe("plan/sequence", self.on_sequence)
+
+Hooks: `on_start` (subscribe, publish initial messages), `on_tick(now_s)` (once per runtime
+step, after virtual time moved), `on_idle(now_s)` (when every message of this instant has been
+delivered: decide on settled knowledge, for example replan once for several changes), `on_stop`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TypeVar
+
+from activeobs.core.clock import Clock
+from activeobs.runtime.bus import Bus
+from activeobs.runtime.messages import Decision, Envelope, Payload
+
+P = TypeVar("P")
+
+
+class Agent:
+    """One agent: a name, a bus, a clock, and handlers. No state shared with other agents."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._bus: Bus | None = None
+        self._clock: Clock | None = None
+
+    # --- framework-owned lifecycle ------------------------------------------------------------
+
+    def attach(self, bus: Bus, clock: Clock) -> None:
+        self._bus = bus
+        self._clock = clock
+
+    def start(self) -> None:
+        self.on_start()
+
+    def tick(self, now_s: float) -> None:
+        self.on_tick(now_s)
+
+    def idle(self, now_s: float) -> None:
+        self.on_idle(now_s)
+
+    def stop(self) -> None:
+        self.on_stop()
+
+    # --- hooks --------------------------------------------------------------------------------
+
+    def on_start(self) -> None:
+        """Subscribe and publish initial messages."""
+
+    def on_tick(self, now_s: float) -> None:
+        """Called once per runtime step."""
+
+    def on_idle(self, now_s: float) -> None:
+        """Called when the bus is quiet; may publish, which starts another round."""
+
+    def on_stop(self) -> None:
+        """Release resources."""
+
+    # --- helpers for subclasses ---------------------------------------------------------------
+
+    @property
+    def bus(self) -> Bus:
+        if self._bus is None:
+            raise RuntimeError(f"agent {self.name!r} is not attached to a bus")
+        return self._bus
+
+    def now_s(self) -> float:
+        if self._clock is None:
+            raise RuntimeError(f"agent {self.name!r} has no clock")
+        return self._clock.now_s()
+
+    def publish(self, topic: str, payload: Payload) -> None:
+        self.bus.publish(topic, payload, sender=self.name)
+
+    def subscribe(self, pattern: str, handler: Callable[[Envelope], None]) -> None:
+        self.bus.subscribe(pattern, handler, subscriber=self.name)
+
+    def on_payload(self, pattern: str, kind: type[P], handler: Callable[[P], None]) -> None:
+        """Subscribe and receive payloads of one type; another type on that topic is an error."""
+
+        def typed(envelope: Envelope) -> None:
+            payload = envelope.payload
+            if not isinstance(payload, kind):
+                raise TypeError(
+                    f"{self.name} expected {kind.__name__} on {envelope.topic!r}, "
+                    f"got {type(payload).__name__} from {envelope.sender!r}"
+                )
+            handler(payload)
+
+        self.subscribe(pattern, typed)
+
+    def decide(self, what: str, reason: str) -> None:
+        """Record a decision and its reason in the run trace."""
+        self.publish("trace/decision", Decision(self.name, what, reason, self.now_s()))

@@ -1,0 +1,113 @@
+"""The runtime: owns the clock and the agents' lifecycle, and steps virtual time.
+
+Each step: move virtual time to the next tick or the next simulator event, whichever is first;
+let agents see the new time (`on_tick`); deliver every message; then let agents decide on the
+settled state (`on_idle`) until nobody has anything more to say. An exception in an agent ends
+the run with a report naming the agent and the message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from activeobs.core.clock import VirtualClock
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.bus import InProcessBus
+from activeobs.runtime.messages import Envelope, RunFinished
+
+
+class VirtualWorld(Protocol):
+    """What the runtime needs of a simulator to step it."""
+
+    def advance(self, until_s: float) -> object: ...
+
+    def next_event_s(self) -> float | None: ...
+
+
+class RunTimeout(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    finished: RunFinished | None
+    end_s: float
+    messages: int
+    reason: str
+
+    @property
+    def success(self) -> bool:
+        return self.finished is not None and self.finished.success
+
+
+class Runtime:
+    def __init__(
+        self,
+        *,
+        clock: VirtualClock,
+        bus: InProcessBus,
+        agents: list[Agent],
+        world: VirtualWorld,
+        tick_s: float,
+        max_time_s: float,
+        max_idle_rounds: int = 50,
+    ) -> None:
+        names = [a.name for a in agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"agent names must be unique: {names}")
+        self._clock = clock
+        self._bus = bus
+        self._agents = agents
+        self._world = world
+        self._tick_s = tick_s
+        self._max_time_s = max_time_s
+        self._max_idle_rounds = max_idle_rounds
+        self._finished: RunFinished | None = None
+
+    def _on_finished(self, envelope: Envelope) -> None:
+        if isinstance(envelope.payload, RunFinished) and self._finished is None:
+            self._finished = envelope.payload
+
+    def run(self) -> RunOutcome:
+        self._bus.subscribe(topics.RUN_FINISHED, self._on_finished, subscriber="runtime")
+        for agent in self._agents:
+            agent.attach(self._bus, self._clock)
+        for agent in self._agents:
+            agent.start()
+        self._settle()
+        stalled = 0
+        while self._finished is None:
+            now = self._clock.now_s()
+            if now >= self._max_time_s:
+                break
+            target = min(now + self._tick_s, self._max_time_s)
+            upcoming = self._world.next_event_s()
+            if upcoming is not None and upcoming < target:
+                target = max(upcoming, now)
+            stalled = stalled + 1 if target <= now else 0
+            if stalled > 1000:
+                raise RunTimeout(f"virtual time is stuck at {now:.3f} s")
+            self._world.advance(target)
+            self._clock.advance_to(target)
+            for agent in self._agents:
+                agent.tick(target)
+            self._settle()
+        for agent in self._agents:
+            agent.stop()
+        end = self._clock.now_s()
+        if self._finished is None:
+            return RunOutcome(None, end, self._bus.delivered, f"stopped at the limit {end:.0f} s")
+        return RunOutcome(self._finished, end, self._bus.delivered, self._finished.reason)
+
+    def _settle(self) -> None:
+        self._bus.dispatch()
+        now = self._clock.now_s()
+        for _ in range(self._max_idle_rounds):
+            for agent in self._agents:
+                agent.idle(now)
+            if self._bus.pending() == 0:
+                return
+            self._bus.dispatch()
+        raise RunTimeout(f"agents did not settle at t={now:.2f} s")

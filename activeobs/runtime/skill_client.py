@@ -1,0 +1,66 @@
+"""The execution agents' side of the robot bridge, like a ROS 2 action client."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from activeobs.robot.skills import SkillFeedback, SkillGoal, SkillResult
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.messages import (
+    BridgedFeedback,
+    BridgedResult,
+    SkillControl,
+    SkillRequest,
+    SkillStateUpdate,
+)
+
+ResultHandler = Callable[[SkillResult], None]
+StateHandler = Callable[[SkillStateUpdate], None]
+
+
+class SkillClient:
+    """Sends goals for one agent and routes the replies about them back to it."""
+
+    def __init__(self, agent: Agent) -> None:
+        self._agent = agent
+        self._count = 0
+        self._on_result: dict[str, ResultHandler] = {}
+        self._on_state: dict[str, StateHandler] = {}
+        self.last_feedback: SkillFeedback | None = None
+
+    def start(self) -> None:
+        self._agent.on_payload(topics.ROBOT_RESULT, BridgedResult, self._result)
+        self._agent.on_payload(topics.ROBOT_STATE, SkillStateUpdate, self._state)
+        self._agent.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._feedback)
+
+    def send(
+        self, goal: SkillGoal, on_result: ResultHandler, on_state: StateHandler | None = None
+    ) -> str:
+        self._count += 1
+        goal_id = f"{self._agent.name}#{self._count}"
+        self._on_result[goal_id] = on_result
+        if on_state is not None:
+            self._on_state[goal_id] = on_state
+        self._agent.publish(topics.ROBOT_GOAL, SkillRequest(goal_id, self._agent.name, goal))
+        return goal_id
+
+    def control(self, goal_id: str, op: str) -> None:
+        self._agent.publish(topics.ROBOT_CONTROL, SkillControl(goal_id, op))
+
+    def owns(self, goal_id: str) -> bool:
+        return goal_id in self._on_result
+
+    def _result(self, msg: BridgedResult) -> None:
+        handler = self._on_result.pop(msg.result.goal_id, None)
+        self._on_state.pop(msg.result.goal_id, None)
+        if handler is not None:
+            handler(msg.result)
+
+    def _state(self, msg: SkillStateUpdate) -> None:
+        handler = self._on_state.get(msg.goal_id)
+        if handler is not None:
+            handler(msg)
+
+    def _feedback(self, msg: BridgedFeedback) -> None:
+        self.last_feedback = msg.feedback

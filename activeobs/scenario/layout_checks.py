@@ -1,0 +1,224 @@
+"""Geometric checks of a scenario's world: furniture, walls, the start pose, access poses.
+
+All shapes are shapely polygons in the map frame (metres, origin at the south-west corner).
+Touching is allowed; overlapping by more than `AREA_TOL_M2` is not.
+
+The access pose of a furniture is where the robot stands to fetch or place: in front of the
+centre of its accessible side, at half its depth + `standoff_m` + `radius_m` from its centre
+(the same definition as `activeobs.world.floorplan`, which needs the scenario to be valid first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import shapely
+from shapely.geometry import LineString, Point, Polygon, box
+
+from activeobs.scenario.problems import Problem
+from activeobs.scenario.schema import Furniture, Robot, Scenario, Side, Wall
+
+AREA_TOL_M2 = 1e-9
+DIST_TOL_M = 1e-9
+
+_NORMALS: dict[Side, tuple[float, float]] = {
+    Side.NORTH: (0.0, 1.0),
+    Side.SOUTH: (0.0, -1.0),
+    Side.EAST: (1.0, 0.0),
+    Side.WEST: (-1.0, 0.0),
+}
+
+
+def furniture_polygon(item: Furniture) -> Polygon:
+    cx, cy = item.center
+    sx, sy = item.size_m
+    return box(cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
+
+
+def wall_polygon(wall: Wall) -> Polygon:
+    """The wall's footprint: its centre line thickened, square ends flush with its endpoints."""
+    line = LineString([wall.start, wall.end])
+    return line.buffer(wall.thickness_m / 2.0, cap_style="flat")
+
+
+def access_point(item: Furniture, robot: Robot) -> tuple[float, float]:
+    nx, ny = _NORMALS[item.face]
+    half_depth = item.size_m[0] / 2.0 if nx else item.size_m[1] / 2.0
+    reach = half_depth + robot.standoff_m + robot.radius_m
+    return (item.center[0] + nx * reach, item.center[1] + ny * reach)
+
+
+@dataclass(frozen=True)
+class _Obstacle:
+    label: str  # how a message names it: "shelf_1" or "world.walls[0]"
+    polygon: Polygon
+
+
+def check_layout(scenario: Scenario) -> list[Problem]:
+    """Every geometric problem of the world and the robot's start, in a fixed order."""
+    room = box(0.0, 0.0, scenario.world.room.width_m, scenario.world.room.height_m)
+    problems = _check_door(scenario)
+    walls: list[_Obstacle] = []
+    for index, wall in enumerate(scenario.world.walls):
+        loc = ("world", "walls", index)
+        if wall.start == wall.end:
+            problems.append(Problem(loc, "expected a wall of positive length, start equals end"))
+            continue
+        polygon = wall_polygon(wall)
+        if polygon.difference(room).area > AREA_TOL_M2:
+            problems.append(Problem(loc, f"wall is not inside the room ({_room_extent(room)})"))
+        walls.append(_Obstacle(f"world.walls[{index}]", polygon))
+    problems += _check_furniture(scenario, room, walls)
+    start_problems = _check_start(scenario, room, walls)
+    problems += start_problems
+    problems += _check_access(scenario, room, walls, check_reach=not start_problems)
+    return problems
+
+
+def _room_extent(room: Polygon) -> str:
+    x0, y0, x1, y1 = room.bounds
+    return f"x {x0:g}..{x1:g} m, y {y0:g}..{y1:g} m"
+
+
+def _check_door(scenario: Scenario) -> list[Problem]:
+    room = scenario.world.room
+    if room.door_x_m is None:
+        return []
+    half_m = room.door_width_m / 2.0
+    if half_m <= room.door_x_m <= room.width_m - half_m:
+        return []
+    return [
+        Problem(
+            ("world", "room", "door_x_m"),
+            f"expected the door centre between {half_m:g} and {room.width_m - half_m:g} m so "
+            f"that a {room.door_width_m:g} m door fits in the south wall, got {room.door_x_m:g}",
+        )
+    ]
+
+
+def _check_furniture(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) -> list[Problem]:
+    problems: list[Problem] = []
+    items = scenario.world.furniture
+    polygons = [furniture_polygon(item) for item in items]
+    tree = shapely.STRtree(polygons)
+    for index, (item, polygon) in enumerate(zip(items, polygons, strict=True)):
+        loc = ("world", "furniture", index, "center")
+        if polygon.difference(room).area > AREA_TOL_M2:
+            x0, y0, x1, y1 = polygon.bounds
+            problems.append(
+                Problem(
+                    loc,
+                    f"expected {item.name} inside the room ({_room_extent(room)}), "
+                    f"but it spans x {x0:g}..{x1:g} m, y {y0:g}..{y1:g} m",
+                )
+            )
+        # Report each overlapping pair once, on the later item.
+        for other in sorted(int(i) for i in tree.query(polygon, predicate="intersects")):
+            if other >= index:
+                continue
+            area_m2 = polygon.intersection(polygons[other]).area
+            if area_m2 > AREA_TOL_M2:
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{item.name} overlaps {items[other].name} "
+                        f"(world.furniture[{other}]) by {area_m2:.3g} m²; "
+                        "expected furniture not to overlap",
+                    )
+                )
+        for wall in walls:
+            area_m2 = polygon.intersection(wall.polygon).area
+            if area_m2 > AREA_TOL_M2:
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{item.name} overlaps {wall.label} by {area_m2:.3g} m²; "
+                        "expected furniture clear of walls",
+                    )
+                )
+    return problems
+
+
+def _obstacles(scenario: Scenario, walls: list[_Obstacle]) -> list[_Obstacle]:
+    furniture = [_Obstacle(f.name, furniture_polygon(f)) for f in scenario.world.furniture]
+    return furniture + walls
+
+
+def _clearance_problems(
+    what: str, xy: tuple[float, float], radius_m: float, room: Polygon, obstacles: list[_Obstacle]
+) -> list[str]:
+    """Why a robot disk centred at `xy` does not fit; empty when it does."""
+    point = Point(xy)
+    where = f"({xy[0]:.2f}, {xy[1]:.2f})"
+    if not room.contains(point):
+        return [f"{what} {where} is outside the room ({_room_extent(room)})"]
+    inside = [f"{what} {where} is inside {o.label}" for o in obstacles if o.polygon.covers(point)]
+    if inside:
+        return inside  # being too close to anything else is then beside the point
+    reasons: list[str] = []
+    edge_m = room.exterior.distance(point)
+    if edge_m < radius_m - DIST_TOL_M:
+        reasons.append(
+            f"{what} {where} is {edge_m:.2f} m from the room's outer wall; expected at least "
+            f"robot.radius_m = {radius_m:g} m"
+        )
+    for obstacle in obstacles:
+        gap_m = obstacle.polygon.distance(point)
+        if gap_m < radius_m - DIST_TOL_M:
+            reasons.append(
+                f"{what} {where} is {gap_m:.2f} m from {obstacle.label}; expected at least "
+                f"robot.radius_m = {radius_m:g} m"
+            )
+    return reasons
+
+
+def _check_start(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) -> list[Problem]:
+    start = scenario.robot.start
+    reasons = _clearance_problems(
+        "the start pose",
+        (start.x_m, start.y_m),
+        scenario.robot.radius_m,
+        room,
+        _obstacles(scenario, walls),
+    )
+    return [Problem(("robot", "start"), reason) for reason in reasons]
+
+
+def _check_access(
+    scenario: Scenario, room: Polygon, walls: list[_Obstacle], *, check_reach: bool
+) -> list[Problem]:
+    robot = scenario.robot
+    obstacles = _obstacles(scenario, walls)
+    free = _start_component(scenario, room, obstacles) if check_reach else None
+    problems: list[Problem] = []
+    for index, item in enumerate(scenario.world.furniture):
+        loc = ("world", "furniture", index, "face")
+        xy = access_point(item, robot)
+        others = [o for o in obstacles if o.label != item.name]
+        what = f"{item.name} faces {item.face.value}, but its access pose"
+        reasons = _clearance_problems(what, xy, robot.radius_m, room, others)
+        problems += [Problem(loc, reason) for reason in reasons]
+        if not reasons and free is not None and free.distance(Point(xy)) > DIST_TOL_M:
+            problems.append(
+                Problem(
+                    loc,
+                    f"the access pose of {item.name} ({xy[0]:.2f}, {xy[1]:.2f}) cannot be "
+                    "reached from the start pose; expected a passage at least "
+                    f"{2 * robot.radius_m:g} m wide (the robot's diameter)",
+                )
+            )
+    return problems
+
+
+def _start_component(
+    scenario: Scenario, room: Polygon, obstacles: list[_Obstacle]
+) -> shapely.Geometry | None:
+    """The connected part of the free space (for the robot's centre) holding the start."""
+    radius_m = scenario.robot.radius_m
+    inflated = shapely.union_all([o.polygon.buffer(radius_m) for o in obstacles])
+    free = room.buffer(-radius_m, join_style="mitre").difference(inflated)
+    start = Point(scenario.robot.start.x_m, scenario.robot.start.y_m)
+    for part in getattr(free, "geoms", [free]):
+        if part.distance(start) <= DIST_TOL_M:
+            return part
+    return None

@@ -1,0 +1,32 @@
+"""The simulator's true state, for evaluation and plots. Agents never get this object."""
+
+from __future__ import annotations
+
+from activeobs.sim.body import RobotBody, TrajectorySample
+from activeobs.sim.books import BookLedger
+from activeobs.world.pose import Pose2D
+
+
+class GroundTruth:
+    """A live, read-only view of one run (until the simulator's next reset)."""
+
+    def __init__(self, ledger: BookLedger, body: RobotBody) -> None:
+        self._ledger = ledger
+        self._body = body
+
+    def book_places(self) -> dict[str, str | None]:
+        """Book -> place, None for the book the robot holds."""
+        return self._ledger.snapshot()
+
+    def holding(self) -> str | None:
+        return self._ledger.holding
+
+    def robot_pose(self) -> Pose2D:
+        return self._body.pose
+
+    def trajectory(self) -> list[TrajectorySample]:
+        """(t, x, y) at every corner of the motion so far and now; straight lines in between."""
+        return self._body.trajectory_now()
+
+    def odometry_m(self) -> float:
+        return self._body.odometry_m

@@ -1,0 +1,443 @@
+"""The library simulator: a `RobotSkills` backend running in virtual time.
+
+Time moves only through `advance`. Everything that happens inside an interval (a reader moving a
+book, a skill ending) happens at its exact time; at equal times reader events come first, so a
+fetch ending at the moment a reader takes the book fails. Results and feedback are queued for
+`poll` and also returned by `advance`.
+
+Goals run one at a time. A navigation can be suspended, the robot stopping where it is; other
+goals may then run, and `resume` replans from wherever the robot is to the original goal.
+
+One seed drives everything, through independent streams for readers, sensing noise and duration
+jitter (`activeobs.sim.streams`), so the same seed and the same goals give the same event log.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import msgspec
+
+from activeobs.robot.skills import (
+    FetchGoal,
+    NavigateGoal,
+    ScanGoal,
+    ScanReport,
+    SkillError,
+    SkillEvent,
+    SkillFeedback,
+    SkillGoal,
+    SkillResult,
+    SkillState,
+)
+from activeobs.scenario.schema import Scenario
+from activeobs.sim.body import RobotBody
+from activeobs.sim.books import BookLedger
+from activeobs.sim.event_log import EventLog
+from activeobs.sim.execution import GoalRecord, Run
+from activeobs.sim.ground_truth import GroundTruth
+from activeobs.sim.readers import ReaderSchedule
+from activeobs.sim.sensing import MarkerSensor
+from activeobs.sim.streams import RandomStreams
+from activeobs.world.floorplan import FloorPlan
+from activeobs.world.motion import MotionModel
+from activeobs.world.paths import NoPathError, PathPlanner
+from activeobs.world.pose import Pose2D, heading
+from activeobs.world.visibility import CameraModel
+
+AT_PLACE_TOLERANCE_M = 0.25
+
+
+def _pose_record(pose: Pose2D) -> list[float]:
+    return [pose.x_m, pose.y_m, pose.yaw_rad]
+
+
+class LibrarySim:
+    """Implements `activeobs.robot.skills.RobotSkills` for a scenario, in virtual time."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self._scenario = scenario
+        self._floorplan = FloorPlan.from_scenario(scenario)
+        self._planner = PathPlanner(self._floorplan, scenario.robot.radius_m)
+        self._motion = MotionModel.from_scenario(scenario.robot)
+        self._camera = CameraModel.from_scenario(scenario.camera)
+        self.reset()
+
+    # -- run control --------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new run at t = 0 (seed None: the scenario's seed)."""
+        scenario = self._scenario
+        self._seed = scenario.seed if seed is None else seed
+        streams = RandomStreams.from_seed(self._seed)
+        self._now_s = 0.0
+        self._ledger = BookLedger(self._floorplan, scenario.books)
+        self._body = RobotBody(self._floorplan.start_pose)
+        self._readers = ReaderSchedule(scenario.readers, scenario.shelves(), streams.readers)
+        self._sensor = MarkerSensor(
+            self._floorplan,
+            self._camera,
+            scenario.camera.miss_probability,
+            scenario.camera.false_positive_rate,
+            streams.sensing,
+        )
+        self._duration_rng = streams.durations
+        self._goals: dict[str, GoalRecord] = {}
+        self._active: GoalRecord | None = None
+        self._goal_count = 0
+        self._outbox: list[SkillEvent] = []
+        self._since_advance: list[SkillEvent] = []
+        self._log = EventLog()
+        self._log.append(
+            "reset",
+            0.0,
+            seed=self._seed,
+            scenario=scenario.name,
+            pose=_pose_record(self._body.pose),
+            books=self._ledger.snapshot(),
+        )
+        self.advance(0.0)  # reader events at t = 0 happen before the run
+
+    @property
+    def now_s(self) -> float:
+        return self._now_s
+
+    @property
+    def seed(self) -> int:
+        return self._seed
+
+    @property
+    def scenario(self) -> Scenario:
+        return self._scenario
+
+    @property
+    def floorplan(self) -> FloorPlan:
+        """The static map (no book positions): fine to share with agents."""
+        return self._floorplan
+
+    @property
+    def planner(self) -> PathPlanner:
+        return self._planner
+
+    @property
+    def ground_truth(self) -> GroundTruth:
+        """The true state of the run, for evaluation only; valid until the next reset."""
+        return GroundTruth(self._ledger, self._body)
+
+    def next_event_s(self) -> float | None:
+        """Time of the next reader event or skill completion, if any."""
+        times = [t for t in (self._readers.next_time_s(), self._active_end_s()) if t is not None]
+        return min(times) if times else None
+
+    def step(self, dt_s: float) -> list[SkillEvent]:
+        return self.advance(self._now_s + dt_s)
+
+    def advance(self, until_s: float) -> list[SkillEvent]:
+        """Run to `until_s`; return every event emitted since the previous `advance`.
+
+        That includes results emitted by `send_goal` or `cancel` in between, then the events of
+        this interval in time order, then one feedback for the goal still active at `until_s`.
+        """
+        if not until_s >= self._now_s:
+            raise ValueError(f"virtual time cannot go back: {until_s} < {self._now_s}")
+        while True:
+            reader_s = self._readers.next_time_s()
+            goal_s = self._active_end_s()
+            times = [t for t in (reader_s, goal_s) if t is not None]
+            if not times or min(times) > until_s:
+                break
+            t_s = min(times)
+            self._move_to(t_s)
+            if reader_s == t_s:
+                self._log.add(self._readers.fire(self._ledger))
+            elif self._active is not None:
+                self._complete(self._active)
+        self._move_to(until_s)
+        if self._active is not None:
+            goal = self._active
+            self._emit(
+                SkillFeedback(
+                    goal.goal_id,
+                    until_s,
+                    self._body.pose,
+                    until_s - goal.started_s,
+                    goal.distance_m + self._body.partial_m,
+                )
+            )
+        events, self._since_advance = self._since_advance, []
+        return events
+
+    # -- RobotSkills --------------------------------------------------------------------------
+
+    def send_goal(self, goal: SkillGoal) -> str:
+        if self._active is not None:
+            raise SkillError(f"goal {self._active.goal_id} is active; one goal at a time")
+        self._validate(goal)
+        self._goal_count += 1
+        record = GoalRecord(f"g{self._goal_count}", goal, SkillState.ACTIVE, self._now_s)
+        self._goals[record.goal_id] = record
+        self._active = record
+        self._log.append(
+            "goal_start", self._now_s, goal_id=record.goal_id, goal=msgspec.to_builtins(goal)
+        )
+        self._start(record)
+        return record.goal_id
+
+    def cancel(self, goal_id: str) -> None:
+        record = self._goal(goal_id)
+        if record.state.is_terminal:
+            raise SkillError(f"goal {goal_id} already ended: {record.state}")
+        self._finish(record, SkillState.CANCELED, "canceled")
+
+    def suspend(self, goal_id: str) -> None:
+        record = self._goal(goal_id)
+        if not isinstance(record.goal, NavigateGoal):
+            raise SkillError(f"only navigation can be suspended; {goal_id} is {record.goal}")
+        if record.state is not SkillState.ACTIVE:
+            raise SkillError(f"goal {goal_id} is {record.state}, not active")
+        self._stop_motion(record)
+        record.run = None
+        record.state = SkillState.SUSPENDED
+        self._active = None
+        self._log.append(
+            "goal_suspend",
+            self._now_s,
+            goal_id=goal_id,
+            pose=_pose_record(self._body.pose),
+            distance_m=record.distance_m,
+        )
+
+    def resume(self, goal_id: str) -> None:
+        record = self._goal(goal_id)
+        if record.state is not SkillState.SUSPENDED:
+            raise SkillError(f"goal {goal_id} is {record.state}, not suspended")
+        if self._active is not None:
+            raise SkillError(f"goal {self._active.goal_id} is active; one goal at a time")
+        record.state = SkillState.ACTIVE
+        self._active = record
+        self._log.append(
+            "goal_resume", self._now_s, goal_id=goal_id, pose=_pose_record(self._body.pose)
+        )
+        self._begin_navigation(record)
+
+    def state(self, goal_id: str) -> SkillState:
+        return self._goal(goal_id).state
+
+    def poll(self) -> list[SkillEvent]:
+        events, self._outbox = self._outbox, []
+        return events
+
+    def pose(self) -> Pose2D:
+        return self._body.pose
+
+    # -- event log ----------------------------------------------------------------------------
+
+    def event_log(self) -> list[dict[str, Any]]:
+        return self._log.records()
+
+    def event_log_jsonl(self) -> str:
+        return self._log.to_jsonl()
+
+    # -- goals --------------------------------------------------------------------------------
+
+    def _goal(self, goal_id: str) -> GoalRecord:
+        try:
+            return self._goals[goal_id]
+        except KeyError:
+            raise SkillError(f"unknown goal id {goal_id!r}") from None
+
+    def _validate(self, goal: SkillGoal) -> None:
+        places = self._floorplan.places
+        named: list[str] = []
+        if isinstance(goal, NavigateGoal):
+            if (goal.place is None) == (goal.pose is None):
+                raise SkillError("a NavigateGoal needs exactly one of place and pose")
+            named = [goal.place] if goal.place is not None else []
+        elif isinstance(goal, ScanGoal):
+            named = [goal.place] if goal.place is not None else []
+        elif isinstance(goal, FetchGoal):
+            if goal.book not in self._ledger.marker_ids:
+                raise SkillError(f"unknown book {goal.book!r}")
+            named = [goal.place]
+        else:
+            named = [goal.place]
+        for name in named:
+            if name not in places:
+                raise SkillError(f"unknown place {name!r} (known: {', '.join(places)})")
+
+    def _start(self, record: GoalRecord) -> None:
+        goal = record.goal
+        if isinstance(goal, NavigateGoal):
+            if goal.place is not None:
+                record.target = self._floorplan.place(goal.place).access_pose
+            else:
+                record.target = goal.pose
+            self._begin_navigation(record)
+        elif isinstance(goal, ScanGoal):
+            turn = None
+            if goal.place is not None:
+                look_at = self._floorplan.place(goal.place).look_at_xy
+                turn = self._motion.turn(self._body.pose, heading(self._body.pose.xy(), look_at))
+            primitives = () if turn is None else (turn,)
+            scan_s = self._jitter(self._scenario.durations.scan_s)
+            record.run = Run(self._now_s, primitives, scan_s)
+        elif isinstance(goal, FetchGoal):
+            problem = self._not_at(goal.place)
+            if problem is None and self._ledger.holding is not None:
+                problem = f"already holding {self._ledger.holding}"
+            if problem is not None:
+                self._finish(record, SkillState.FAILED, problem)
+                return
+            durations = self._scenario.durations
+            record.book_found = self._ledger.place_of(goal.book) == goal.place
+            nominal_s = durations.fetch_s if record.book_found else durations.fetch_failed_s
+            record.run = Run(self._now_s, (), self._jitter(nominal_s))
+        else:
+            problem = self._not_at(goal.place)
+            if problem is None and self._ledger.holding is None:
+                problem = "not holding a book"
+            if problem is not None:
+                self._finish(record, SkillState.FAILED, problem)
+                return
+            record.run = Run(self._now_s, (), self._jitter(self._scenario.durations.place_s))
+
+    def _begin_navigation(self, record: GoalRecord) -> None:
+        target = record.target
+        assert target is not None, "a navigation goal always has a target"
+        try:
+            path = self._planner.plan(self._body.pose.xy(), target.xy())
+        except NoPathError as exc:
+            self._finish(record, SkillState.FAILED, exc.reason)
+            return
+        primitives = self._motion.primitives(self._body.pose, path, target.yaw_rad)
+        record.run = Run(self._now_s, primitives, 0.0)
+
+    def _complete(self, record: GoalRecord) -> None:
+        """The active goal's run has just ended (now == its end time)."""
+        goal = record.goal
+        if isinstance(goal, NavigateGoal):
+            self._finish(record, SkillState.SUCCEEDED, "arrived")
+        elif isinstance(goal, ScanGoal):
+            outcome = self._sensor.scan(self._body.pose, self._now_s, self._ledger)
+            self._log.append(
+                "scan",
+                self._now_s,
+                goal_id=record.goal_id,
+                pose=_pose_record(outcome.report.pose),
+                sightings=msgspec.to_builtins(outcome.report.sightings),
+                places_covered=list(outcome.report.places_covered),
+                missed=msgspec.to_builtins(outcome.missed),
+                spurious=msgspec.to_builtins(outcome.spurious),
+            )
+            self._finish(record, SkillState.SUCCEEDED, "scanned", outcome.report)
+        elif isinstance(goal, FetchGoal):
+            self._complete_fetch(record, goal)
+        else:
+            slot = self._ledger.free_slot(goal.place)
+            if slot is None:
+                self._finish(record, SkillState.FAILED, f"{goal.place} has no free slot")
+                return
+            book = self._ledger.holding
+            self._ledger.put(goal.place)
+            self._log.append("book_placed", self._now_s, book=book, place=goal.place, slot=slot)
+            self._finish(record, SkillState.SUCCEEDED, f"placed {book} on {goal.place}")
+
+    def _complete_fetch(self, record: GoalRecord, goal: FetchGoal) -> None:
+        if not record.book_found:
+            reason = f"{goal.book} is not on {goal.place}"
+            self._finish(record, SkillState.FAILED, reason)
+        elif self._ledger.place_of(goal.book) != goal.place:
+            reason = f"{goal.book} was taken from {goal.place} during the fetch"
+            self._finish(record, SkillState.FAILED, reason)
+        else:
+            slot = self._ledger.slot_of(goal.book)
+            self._ledger.pick(goal.book)
+            self._log.append(
+                "book_picked", self._now_s, book=goal.book, place=goal.place, slot=slot
+            )
+            self._finish(record, SkillState.SUCCEEDED, f"holding {goal.book}")
+
+    def _finish(
+        self, record: GoalRecord, state: SkillState, reason: str, scan: ScanReport | None = None
+    ) -> None:
+        if record.run is not None:
+            self._stop_motion(record)
+            record.run = None
+        record.state = state
+        if self._active is record:
+            self._active = None
+        elapsed_s = self._now_s - record.started_s
+        pose = self._body.pose
+        self._emit(
+            SkillResult(
+                record.goal_id, self._now_s, state, reason, pose, elapsed_s, record.distance_m, scan
+            )
+        )
+        self._log.append(
+            "goal_end",
+            self._now_s,
+            goal_id=record.goal_id,
+            state=str(state),
+            reason=reason,
+            pose=_pose_record(pose),
+            elapsed_s=elapsed_s,
+            distance_m=record.distance_m,
+        )
+
+    # -- time and motion ----------------------------------------------------------------------
+
+    def _active_end_s(self) -> float | None:
+        if self._active is None or self._active.run is None:
+            return None
+        return self._active.run.end_s
+
+    def _move_to(self, t_s: float) -> None:
+        """Bring the robot to time `t_s` along the active goal's motion."""
+        record, body = self._active, self._body
+        if record is not None and record.run is not None:
+            run = record.run
+            while run.done < len(run.primitives) and run.ends_s[run.done] <= t_s:
+                primitive = run.primitives[run.done]
+                body.pose, body.t_s, body.partial_m = primitive.end, run.ends_s[run.done], 0.0
+                body.committed_m += primitive.distance_m
+                record.distance_m += primitive.distance_m
+                if not primitive.is_turn:
+                    body.mark()
+                run.done += 1
+            if run.done < len(run.primitives):
+                primitive = run.primitives[run.done]
+                elapsed_s = t_s - run.starts_s[run.done]
+                body.pose = primitive.pose_at(elapsed_s)
+                body.partial_m = primitive.distance_at(elapsed_s)
+        body.t_s = t_s
+        self._now_s = t_s
+
+    def _stop_motion(self, record: GoalRecord) -> None:
+        """Commit the motion in progress: the robot stays where it is now."""
+        body = self._body
+        body.committed_m += body.partial_m
+        record.distance_m += body.partial_m
+        body.partial_m = 0.0
+        body.mark()
+
+    def _jitter(self, nominal_s: float) -> float:
+        j = self._scenario.durations.jitter_fraction
+        if j == 0.0:
+            return nominal_s  # no jitter, no draw
+        return nominal_s * (1.0 - j + 2.0 * j * float(self._duration_rng.random()))
+
+    def _not_at(self, place: str) -> str | None:
+        """Why the robot is not at `place` (too far from its access pose), or None."""
+        access = self._floorplan.place(place).access_pose
+        distance_m = math.dist(self._body.pose.xy(), access.xy())
+        if distance_m <= AT_PLACE_TOLERANCE_M:
+            return None
+        return (
+            f"not at place {place}: {distance_m:.2f} m from its access pose "
+            f"(tolerance {AT_PLACE_TOLERANCE_M} m)"
+        )
+
+    def _emit(self, event: SkillEvent) -> None:
+        self._outbox.append(event)
+        self._since_advance.append(event)

@@ -1,0 +1,36 @@
+"""Seeded random streams of one simulation run.
+
+One seed gives three independent streams, one per source of randomness, so that (for example) a
+scheme that scans more often does not change what the readers do under the same seed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class RandomStreams:
+    readers: np.random.Generator
+    sensing: np.random.Generator
+    durations: np.random.Generator
+
+    @classmethod
+    def from_seed(cls, seed: int) -> RandomStreams:
+        readers, sensing, durations = np.random.SeedSequence(seed).spawn(3)
+        return cls(
+            np.random.default_rng(readers),
+            np.random.default_rng(sensing),
+            np.random.default_rng(durations),
+        )
+
+
+def pick(items: Sequence[T], u: float) -> T:
+    """The item a uniform draw `u` in [0, 1) selects. Always one draw, unlike `integers`."""
+    return items[min(int(u * len(items)), len(items) - 1)]

@@ -1,0 +1,95 @@
+"""Poses from which the camera covers a whole place, for verify and search observations.
+
+Candidates lie on a polar grid around the place's look-at point (in front of a shelf's face within
+the maximum viewing angle; all around a table). A candidate is kept if the robot can stand there,
+can reach it from the start pose, and sees every marker slot while facing the look-at point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+
+import numpy as np
+
+from activeobs.scenario.schema import FurnitureKind
+from activeobs.world.floorplan import FloorPlan, Place
+from activeobs.world.paths import PathPlanner
+from activeobs.world.pose import Pose2D, heading
+from activeobs.world.visibility import CameraModel
+
+MAX_VIEWPOINTS = 20
+_RADII = 10
+_SHELF_BEARINGS = 9
+_TABLE_BEARINGS = 16
+_MIN_RADIUS_M = 0.3
+
+
+def _candidates(place: Place, camera: CameraModel) -> Iterator[Pose2D]:
+    cx, cy = place.look_at_xy
+    normal_rad = math.atan2(place.normal_xy[1], place.normal_xy[0])
+    if place.kind is FurnitureKind.TABLE:
+        offsets = np.linspace(-math.pi, math.pi, _TABLE_BEARINGS, endpoint=False)
+    else:
+        # Stay a little inside the viewing-angle limit: the corner slots see the robot at a
+        # wider angle than the face centre does.
+        limit_rad = math.radians(camera.max_view_angle_deg) * 0.9
+        offsets = np.linspace(-limit_rad, limit_rad, _SHELF_BEARINGS)
+    for radius_m in np.linspace(_MIN_RADIUS_M, camera.range_m, _RADII):
+        for offset_rad in offsets:
+            bearing = normal_rad + float(offset_rad)
+            x = cx + float(radius_m) * math.cos(bearing)
+            y = cy + float(radius_m) * math.sin(bearing)
+            yield Pose2D(x, y, heading((x, y), (cx, cy)))
+
+
+def _sort_key(pose: Pose2D, place: Place) -> tuple[float, float, float]:
+    return (
+        round(math.dist(pose.xy(), place.look_at_xy), 9),
+        round(pose.x_m, 9),
+        round(pose.y_m, 9),
+    )
+
+
+def coverage_viewpoints(
+    floorplan: FloorPlan,
+    camera: CameraModel,
+    planner: PathPlanner,
+    place: Place,
+    *,
+    max_count: int = MAX_VIEWPOINTS,
+) -> tuple[Pose2D, ...]:
+    """Reachable, collision-free poses facing `place` that cover all its marker slots.
+
+    Sorted by distance to the look-at point, then x, then y. When more than `max_count` qualify,
+    an evenly spread subset of that order is kept, so near and far options both remain.
+    """
+    start_xy = floorplan.start_pose.xy()
+    found: list[Pose2D] = []
+    for pose in _candidates(place, camera):
+        if planner.reachable(start_xy, pose.xy()) and camera.covers(pose, place, floorplan):
+            found.append(pose)
+    found.sort(key=lambda p: _sort_key(p, place))
+    if len(found) > max_count:
+        keep = np.unique(np.linspace(0, len(found) - 1, max_count).round().astype(int))
+        found = [found[int(i)] for i in keep]
+    return tuple(found)
+
+
+class Viewpoints(Mapping[str, tuple[Pose2D, ...]]):
+    """Coverage viewpoints of every place, computed once. Place order as in the floor plan."""
+
+    def __init__(self, floorplan: FloorPlan, camera: CameraModel, planner: PathPlanner) -> None:
+        self._by_place = {
+            name: coverage_viewpoints(floorplan, camera, planner, place)
+            for name, place in floorplan.places.items()
+        }
+
+    def __getitem__(self, place: str) -> tuple[Pose2D, ...]:
+        return self._by_place[place]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._by_place)
+
+    def __len__(self) -> int:
+        return len(self._by_place)

@@ -1,0 +1,132 @@
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from activeobs.world.floorplan import XY, FloorPlan
+from activeobs.world.pose import Pose2D, heading, wrap_angle
+from activeobs.world.visibility import CameraModel
+
+CAMERA = CameraModel(fov_deg=60.0, range_m=3.0, max_view_angle_deg=60.0)
+LONG_CAMERA = CameraModel(fov_deg=60.0, range_m=6.0, max_view_angle_deg=60.0)
+SHELF_A_MIDDLE: XY = (0.4, 4.0)
+
+
+def facing(xy: XY, target: XY) -> Pose2D:
+    return Pose2D(xy[0], xy[1], heading(xy, target))
+
+
+def test_marker_in_front_is_seen(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+    assert shelf.marker_slots[2] == pytest.approx(SHELF_A_MIDDLE)
+    assert CAMERA.sees_point(facing((2.0, 4.0), SHELF_A_MIDDLE), SHELF_A_MIDDLE, shelf, small_plan)
+
+
+def test_marker_behind_another_shelf_is_not_seen(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+    # shelf_b ([3.8, 4.2] x [3, 5]) lies on the straight line from (5, 4) to shelf_a's middle.
+    hidden = facing((5.0, 4.0), SHELF_A_MIDDLE)
+    assert not LONG_CAMERA.sees_point(hidden, SHELF_A_MIDDLE, shelf, small_plan)
+    # From higher up the line of sight passes north of shelf_b: seen.
+    clear = facing((5.0, 6.5), SHELF_A_MIDDLE)
+    assert LONG_CAMERA.sees_point(clear, SHELF_A_MIDDLE, shelf, small_plan)
+
+
+def test_marker_seen_edge_on_beyond_the_limit_is_not_seen(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+
+    def at_angle(deg: float) -> Pose2D:
+        rad = math.radians(deg)
+        xy = (SHELF_A_MIDDLE[0] + 2.0 * math.cos(rad), SHELF_A_MIDDLE[1] + 2.0 * math.sin(rad))
+        return facing(xy, SHELF_A_MIDDLE)
+
+    assert CAMERA.sees_point(at_angle(55.0), SHELF_A_MIDDLE, shelf, small_plan)
+    assert not CAMERA.sees_point(at_angle(65.0), SHELF_A_MIDDLE, shelf, small_plan)
+    assert CAMERA.sees_point(at_angle(-55.0), SHELF_A_MIDDLE, shelf, small_plan)
+    assert not CAMERA.sees_point(at_angle(-65.0), SHELF_A_MIDDLE, shelf, small_plan)
+
+
+def test_shelf_marker_not_seen_from_behind_its_shelf(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_b")
+    marker = shelf.marker_slots[2]  # on the east face at x = 4.2
+    assert CAMERA.sees_point(facing((5.5, 4.0), marker), marker, shelf, small_plan)
+    assert not CAMERA.sees_point(facing((3.0, 4.0), marker), marker, shelf, small_plan)
+    wide = CameraModel(fov_deg=60.0, range_m=3.0, max_view_angle_deg=90.0)
+    assert not wide.sees_point(facing((3.0, 4.0), marker), marker, shelf, small_plan)
+
+
+def test_out_of_field_of_view_is_not_seen(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+    towards = heading((2.0, 4.0), SHELF_A_MIDDLE)
+    for offset_deg, seen in (
+        (0.0, True),
+        (29.0, True),
+        (-29.0, True),
+        (31.0, False),
+        (-31.0, False),
+        (90.0, False),
+    ):
+        pose = Pose2D(2.0, 4.0, towards + math.radians(offset_deg))
+        assert CAMERA.sees_point(pose, SHELF_A_MIDDLE, shelf, small_plan) is seen, offset_deg
+
+
+def test_out_of_range_is_not_seen(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+    assert CAMERA.sees_point(facing((3.3, 4.0), SHELF_A_MIDDLE), SHELF_A_MIDDLE, shelf, small_plan)
+    assert not CAMERA.sees_point(
+        facing((3.5, 4.0), SHELF_A_MIDDLE), SHELF_A_MIDDLE, shelf, small_plan
+    )
+
+
+def test_table_markers_are_seen_from_any_side_but_not_through_walls(
+    small_plan: FloorPlan,
+) -> None:
+    table = small_plan.place("table_a")  # [7.4, 8.6] x [1.1, 1.9], face north
+    marker = table.marker_slots[1]
+    assert CAMERA.sees_point(facing((8.0, 3.5), marker), marker, table, small_plan)  # front
+    assert CAMERA.sees_point(facing((8.0, 0.4), marker), marker, table, small_plan)  # back
+    assert CAMERA.sees_point(facing((9.5, 1.5), marker), marker, table, small_plan)  # side
+    # The partition wall at x = 6.5 (y 0 to 2.5) stands between (5.5, 1.5) and the table.
+    assert not CAMERA.sees_point(facing((5.5, 1.5), marker), marker, table, small_plan)
+    assert CAMERA.covers(facing((8.0, 3.5), table.look_at_xy), table, small_plan)
+
+
+def test_covers_needs_every_slot(small_plan: FloorPlan) -> None:
+    shelf = small_plan.place("shelf_a")
+    near = facing((0.9, 4.0), SHELF_A_MIDDLE)  # 0.5 m away: the outer slots fall outside FOV
+    visible = CAMERA.visible_slots(near, shelf, small_plan)
+    assert visible[2] and not all(visible)
+    assert not CAMERA.covers(near, shelf, small_plan)
+    assert CAMERA.covers(facing((2.0, 4.0), SHELF_A_MIDDLE), shelf, small_plan)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    x=st.floats(0.5, 9.5),
+    y=st.floats(0.5, 7.5),
+    yaw=st.floats(-math.pi, math.pi),
+    slot=st.integers(0, 4),
+)
+def test_a_seen_marker_satisfies_every_geometric_limit(
+    small_plan: FloorPlan, x: float, y: float, yaw: float, slot: int
+) -> None:
+    shelf = small_plan.place("shelf_b")
+    marker = shelf.marker_slots[slot]
+    pose = Pose2D(x, y, yaw)
+    if not CAMERA.sees_point(pose, marker, shelf, small_plan):
+        return
+    distance_m = math.dist(pose.xy(), marker)
+    assert distance_m <= 3.0 + 1e-9
+    assert abs(wrap_angle(heading(pose.xy(), marker) - yaw)) <= math.radians(30.0) + 1e-9
+    view_rad = math.acos((pose.x_m - marker[0]) / distance_m)  # normal is +x
+    assert view_rad <= math.radians(60.0) + 1e-9
+
+
+def test_camera_rejects_bad_parameters() -> None:
+    with pytest.raises(ValueError, match="fov_deg"):
+        CameraModel(0.0, 3.0, 60.0)
+    with pytest.raises(ValueError, match="max_view_angle_deg"):
+        CameraModel(60.0, 3.0, 95.0)
