@@ -113,9 +113,10 @@ class KnowledgeAgent(Agent):
             # A book believed on a covered place but not seen there is gone from it.
             for belief in self._kb.beliefs():
                 fact = belief.fact
-                if fact.predicate == "on" and fact.args[1] == place and fact.args[0] not in seen:
-                    if fact.args[0] not in absent:
-                        absent.append(fact.args[0])
+                book = fact.args[0]
+                on_place = fact.predicate == "on" and fact.args[1] == place
+                if on_place and book not in seen and book not in absent:
+                    absent.append(book)
             for book in absent:
                 changes += self._kb.tell_not(
                     Fact("on", (book, place)),

@@ -27,9 +27,7 @@ class KnowledgeView(Confidence):
     def _replay(self, change: BeliefChange) -> None:
         source = Source(change.source)
         if change.kind in ("asserted", "refreshed"):
-            self._kb.tell(
-                change.fact, t_s=change.t_s, source=source, confidence=change.confidence
-            )
+            self._kb.tell(change.fact, t_s=change.t_s, source=source, confidence=change.confidence)
         elif change.kind == "denied":
             self._kb.tell_not(
                 change.fact, t_s=change.t_s, source=source, confidence=change.confidence
@@ -59,9 +57,12 @@ class KnowledgeView(Confidence):
         negative = self._kb.negative(fact)
         if negative is None or self.believed(fact):
             return False
-        return self._kb.decay.confidence(
-            negative.initial_confidence, now_s - negative.observed_at_s, fact.predicate
-        ) >= threshold
+        return (
+            self._kb.decay.confidence(
+                negative.initial_confidence, now_s - negative.observed_at_s, fact.predicate
+            )
+            >= threshold
+        )
 
     def holds_flag(self, predicate: str, args: tuple[str, ...]) -> bool:
         return self._kb.belief(Fact(predicate, args)) is not None

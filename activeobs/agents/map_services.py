@@ -70,8 +70,10 @@ class FloorPlanServices:
         # Where the robot stands to fetch is the best viewpoint when it covers the place: a
         # verify right before a fetch then leaves the robot where the fetch needs it.
         viewpoints = {
-            name: ((place.access_pose,) if camera.covers(place.access_pose, place, floorplan)
-                   else ()) + sampled[name]
+            name: (
+                (place.access_pose,) if camera.covers(place.access_pose, place, floorplan) else ()
+            )
+            + sampled[name]
             for name, place in floorplan.places.items()
         }
         return cls(

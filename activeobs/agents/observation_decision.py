@@ -80,7 +80,9 @@ class ObservationDecisionAgent(Agent):
         for kind, target, step in self._scheme.offline_observations(
             seq.steps, self._view, now, self._threshold
         ):
-            self._ensure(kind, target, step, blocking=False, reason=f"Algorithm 1 over {seq.plan_id}")
+            self._ensure(
+                kind, target, step, blocking=False, reason=f"Algorithm 1 over {seq.plan_id}"
+            )
         needed = self._needed_targets()
         for key, goal in list(self._pending.items()):
             if not goal.blocking and key not in needed:
@@ -101,11 +103,21 @@ class ObservationDecisionAgent(Agent):
     def _on_need(self, need: ObservationNeed) -> None:
         if need.missing is not None:
             target = Fact("on", (need.missing, "?"))
-            self._ensure(ObservationKind.SEARCH, target, need.step, blocking=True,
-                         reason=f"{need.step.behavior} {need.step.step_id} waits: place unknown")
+            self._ensure(
+                ObservationKind.SEARCH,
+                target,
+                need.step,
+                blocking=True,
+                reason=f"{need.step.behavior} {need.step.step_id} waits: place unknown",
+            )
         elif need.fact is not None:
-            self._ensure(ObservationKind.VERIFY, need.fact, need.step, blocking=True,
-                         reason=f"{need.step.behavior} {need.step.step_id} waits to verify")
+            self._ensure(
+                ObservationKind.VERIFY,
+                need.fact,
+                need.step,
+                blocking=True,
+                reason=f"{need.step.behavior} {need.step.step_id} waits to verify",
+            )
 
     # --- Algorithms 2 and 3 -------------------------------------------------------------------
 
@@ -126,9 +138,14 @@ class ObservationDecisionAgent(Agent):
             passes = self._passes.get(book, 0) + 1
             self._passes[book] = passes
             if passes < self._search_passes:
-                self._ensure(ObservationKind.SEARCH, goal.target, None, blocking=goal.blocking,
-                             reason=f"pass {passes + 1}: {book} may have moved meanwhile",
-                             for_step=goal.for_step)
+                self._ensure(
+                    ObservationKind.SEARCH,
+                    goal.target,
+                    None,
+                    blocking=goal.blocking,
+                    reason=f"pass {passes + 1}: {book} may have moved meanwhile",
+                    for_step=goal.for_step,
+                )
             else:
                 self.decide(f"give up on {book}", f"not found in {passes} full searches")
                 self.publish(topics.OBSERVATION_EXHAUSTED, outcome)
@@ -141,18 +158,27 @@ class ObservationDecisionAgent(Agent):
         # fact that was refuted does not count as knowing where the book is.
         if self._view.place_of(book) not in (None, goal.target.args[1]):
             return
-        self._ensure(ObservationKind.SEARCH, Fact("on", (book, "?")), None, blocking=goal.blocking,
-                     reason=f"Algorithm 2: verify of {goal.target} refuted ({reason})",
-                     for_step=goal.for_step)
+        self._ensure(
+            ObservationKind.SEARCH,
+            Fact("on", (book, "?")),
+            None,
+            blocking=goal.blocking,
+            reason=f"Algorithm 2: verify of {goal.target} refuted ({reason})",
+            for_step=goal.for_step,
+        )
 
     def _on_stale(self, stale: StaleFact) -> None:
         if not self._scheme.verifies_on_decay:
             return
         for step in self._steps:
             if stale.fact in step.preconditions:
-                self._ensure(ObservationKind.VERIFY, stale.fact, step, blocking=False,
-                             reason=f"Algorithm 3: confidence {stale.confidence:.2f} "
-                                    f"< {self._threshold}")
+                self._ensure(
+                    ObservationKind.VERIFY,
+                    stale.fact,
+                    step,
+                    blocking=False,
+                    reason=f"Algorithm 3: confidence {stale.confidence:.2f} < {self._threshold}",
+                )
                 return
 
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
@@ -192,8 +218,15 @@ class ObservationDecisionAgent(Agent):
         existing = self._pending.get(key)
         if existing is not None:
             if blocking and not existing.blocking:
-                goal = ObservationGoal(existing.obs_id, kind, existing.target, existing.places,
-                                       step_id or existing.for_step, True, reason)
+                goal = ObservationGoal(
+                    existing.obs_id,
+                    kind,
+                    existing.target,
+                    existing.places,
+                    step_id or existing.for_step,
+                    True,
+                    reason,
+                )
                 self._pending[key] = goal
                 self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
             return
@@ -204,8 +237,9 @@ class ObservationDecisionAgent(Agent):
         else:
             places = self._search_order
             target_fact = Fact("on", (target.args[0], "?"))
-        goal = ObservationGoal(f"{kind}-{self._count}", kind, target_fact, places, step_id,
-                               blocking, reason)
+        goal = ObservationGoal(
+            f"{kind}-{self._count}", kind, target_fact, places, step_id, blocking, reason
+        )
         self._pending[key] = goal
         self._created_at_s[goal.obs_id] = self.now_s()
         self.decide(f"{kind} {target_fact}", reason)
@@ -214,4 +248,6 @@ class ObservationDecisionAgent(Agent):
     def _withdraw(self, key: Key, reason: str) -> None:
         goal = self._pending.pop(key)
         self.decide(f"withdraw {goal.obs_id}", reason)
-        self.publish(topics.observation_withdraw(goal.kind), ObservationWithdrawal(goal.obs_id, reason))
+        self.publish(
+            topics.observation_withdraw(goal.kind), ObservationWithdrawal(goal.obs_id, reason)
+        )

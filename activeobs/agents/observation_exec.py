@@ -39,6 +39,7 @@ from activeobs.runtime.messages import (
 )
 from activeobs.runtime.skill_client import SkillClient
 from activeobs.schemes.base import ObservationScheme
+from activeobs.world.pose import Pose2D
 
 NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 AT_VIEWPOINT_M = 0.05
@@ -210,7 +211,9 @@ class ObservationExecAgent(Agent):
         best = self.best_opportunity(now_s)
         if best is not None:
             goal = self._pending[best.obs_id]
-            self._send_request(goal, [best.place], best.viewpoint, best.travel_s, best.work_s, False)
+            self._send_request(
+                goal, [best.place], best.viewpoint, best.travel_s, best.work_s, False
+            )
 
     def _is_blocking(self, goal: ObservationGoal) -> bool:
         """A task step waits for this observation, or it was asked for while nothing runs."""
@@ -313,7 +316,11 @@ class ObservationExecAgent(Agent):
             return
         self._runs += 1
         self._run = _Run(
-            goal, request.request_id, f"{goal.obs_id}.{self._runs}", places, request.blocking,
+            goal,
+            request.request_id,
+            f"{goal.obs_id}.{self._runs}",
+            places,
+            request.blocking,
             viewpoint,
         )
         self._event("start", f"{'blocking' if request.blocking else 'on the way'}: {reply.reason}")

@@ -66,7 +66,8 @@ def admit(
         return AdmissionCheck(
             True,
             f"fits: {elapsed_s:.1f} elapsed + {travel_to_s:.1f} there + {work_s:.1f} work + "
-            f"{rejoin_s:.1f} back + {margin_s:.1f} margin = {required:.1f} <= {max_duration_s:.1f} s",
+            f"{rejoin_s:.1f} back + {margin_s:.1f} margin = {required:.1f} "
+            f"<= {max_duration_s:.1f} s",
             required,
             max_duration_s,
         )

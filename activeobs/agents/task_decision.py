@@ -20,7 +20,6 @@ from activeobs.planning.result import PlanStatus
 from activeobs.robot.skills import NavigateGoal
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
-from activeobs.schemes.base import ObservationScheme
 from activeobs.runtime.messages import (
     BridgedFeedback,
     BridgedResult,
@@ -31,6 +30,7 @@ from activeobs.runtime.messages import (
     StepStatus,
     TaskSequence,
 )
+from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
 TravelCost = Callable[[str, str, Pose2D], float]
@@ -112,9 +112,12 @@ class TaskDecisionAgent(Agent):
             self._running = None
             self._at = "here"
             self._replan_reasons.append(f"{step.behavior} {step.step_id} failed: {status.reason}")
-        elif status.state is StepState.WITHDRAWN and self._running is not None:
-            if self._running.step.step_id == step.step_id:
-                self._running = None
+        elif (
+            status.state is StepState.WITHDRAWN
+            and self._running is not None
+            and self._running.step.step_id == step.step_id
+        ):
+            self._running = None
 
     def _apply_success(self, step: TaskStep) -> None:
         if step.behavior in ("goto_shelf", "goto_table") and step.target_place is not None:
@@ -153,8 +156,9 @@ class TaskDecisionAgent(Agent):
             self._finish(not self._abandoned, "no deliveries left")
             return
         if self._plans and not self._scheme.replans_while_object_missing:
-            missing = [b for b in self._goals if b != self._holding and
-                       self._view.place_of(b) is None]
+            missing = [
+                b for b in self._goals if b != self._holding and self._view.place_of(b) is None
+            ]
             if missing:
                 # Hold the plan: the search for the missing book goes first.
                 self._replan_reasons.extend(reasons)
@@ -224,7 +228,7 @@ class TaskDecisionAgent(Agent):
         self._remaining = steps
         self.decide(
             f"plan {plan_id}: {len(steps)} steps",
-            f"{reason}; planned in {result.planning_time_s * 1000:.0f} ms by {result.engine}",
+            f"{reason}; planned by {result.engine}",
         )
         self.publish(topics.PLAN_SEQUENCE, TaskSequence(plan_id, self.now_s(), steps, reason))
         if not steps and not self._goals:

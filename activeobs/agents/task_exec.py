@@ -36,7 +36,6 @@ from activeobs.runtime.messages import (
 from activeobs.runtime.skill_client import SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
 
-
 NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 
 
@@ -131,7 +130,12 @@ class TaskExecAgent(Agent):
             if gate is PreconditionGate.CONFIDENT:
                 conf = self._view.confidence(fact, now)
                 if conf < self._threshold:
-                    return fact, None, False, f"{fact} has confidence {conf:.2f} < {self._threshold}"
+                    return (
+                        fact,
+                        None,
+                        False,
+                        f"{fact} has confidence {conf:.2f} < {self._threshold}",
+                    )
             elif gate is PreconditionGate.VERIFY:
                 active = self._active
                 assert active is not None

@@ -28,8 +28,17 @@ DEFAULT_SCHEMES = "active,reactive,accompanying,oracle"
 def results_table(records: list[RunRecord], *, random: bool) -> Table:
     summaries = summarize(records)
     table = Table(title="Active observation vs. the baselines")
-    for column in ("scheme", "success", "path (m)", "time (s)", "path / oracle",
-                   "time / oracle", "failed behaviors", "observations", "overruns"):
+    for column in (
+        "scheme",
+        "success",
+        "path (m)",
+        "time (s)",
+        "path / oracle",
+        "time / oracle",
+        "failed behaviors",
+        "observations",
+        "overruns",
+    ):
         table.add_column(column, justify="left" if column == "scheme" else "right")
     for s in summaries:
         table.add_row(
@@ -49,8 +58,10 @@ def results_table(records: list[RunRecord], *, random: bool) -> Table:
         if p is not None and t is not None:
             notes.append(f"active/{other}: path {p:.2f}, time {t:.2f}")
     if not random:
-        notes.append("the scenario has no randomness (no sensor noise, stochastic readers or "
-                     "timing jitter), so every run of a scheme is identical")
+        notes.append(
+            "the scenario has no randomness (no sensor noise, stochastic readers or "
+            "timing jitter), so every run of a scheme is identical"
+        )
     table.caption = "; ".join(notes)
     return table
 
@@ -58,7 +69,9 @@ def results_table(records: list[RunRecord], *, random: bool) -> Table:
 def experiment(
     scenario: ScenarioArg,
     schemes: Annotated[str, typer.Option(help="Comma-separated scheme names.")] = DEFAULT_SCHEMES,
-    runs: Annotated[int, typer.Option(min=1, help="Runs per scheme, seeds seed..seed+runs-1.")] = 10,
+    runs: Annotated[
+        int, typer.Option(min=1, help="Runs per scheme, seeds seed..seed+runs-1.")
+    ] = 10,
     out: Annotated[Path, typer.Option(help="Output folder; reused folders resume.")] = Path(
         "results/library"
     ),
@@ -77,8 +90,12 @@ def experiment(
                 f"expected a comma-separated list of: {', '.join(available_schemes())}"
             )
         with Progress(
-            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=console, transient=True,
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+            transient=True,
         ) as progress:
             task = progress.add_task("runs", total=len(names) * runs)
 
@@ -86,8 +103,9 @@ def experiment(
                 note = " (already done)" if skipped else ""
                 progress.update(task, advance=1, description=f"{key.stem}{note}")
 
-            records = run_experiment(loaded, names, runs=runs, out_dir=out, jobs=jobs,
-                                     progress=tick)
+            records = run_experiment(
+                loaded, names, runs=runs, out_dir=out, jobs=jobs, progress=tick
+            )
         console.print(results_table(records, random=scenario_is_random(loaded)))
         console.print(f"results: {out}/summary.csv, {out}/runs/, {out}/traces/")
         if figures:

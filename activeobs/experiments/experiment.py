@@ -29,6 +29,7 @@ from activeobs import __version__
 from activeobs.core.atomic import write_bytes_atomic, write_text_atomic
 from activeobs.core.errors import ActiveObsError
 from activeobs.experiments.metrics import RunMetrics
+from activeobs.experiments.run import RunContext
 from activeobs.scenario import dump_scenario
 from activeobs.scenario.schema import Scenario
 
@@ -66,7 +67,7 @@ def _run_one(scenario_json: bytes, scheme: str, seed: int, out_dir: str) -> RunM
     from activeobs.experiments.run import run_scenario
 
     scenario = Scenario.model_validate_json(scenario_json)
-    artifacts = run_scenario(scenario, scheme, seed=seed, services=_services(scenario_json))
+    artifacts = run_scenario(scenario, scheme, seed=seed, context=_context(scenario_json))
     key = RunKey(scheme, seed)
     out = Path(out_dir)
     write_bytes_atomic(out / "traces" / f"{key.stem}.jsonl", artifacts.trace)
@@ -76,19 +77,17 @@ def _run_one(scenario_json: bytes, scheme: str, seed: int, out_dir: str) -> RunM
     return artifacts.metrics
 
 
-_SERVICES_CACHE: dict[bytes, object] = {}
+_CONTEXTS: dict[bytes, RunContext] = {}
 
 
-def _services(scenario_json: bytes):  # type: ignore[no-untyped-def]
-    """Viewpoints and paths are the same for every run of a scenario: build them once per
-    process."""
-    from activeobs.agents.map_services import FloorPlanServices
-
-    cached = _SERVICES_CACHE.get(scenario_json)
+def _context(scenario_json: bytes) -> RunContext:
+    """Viewpoints, the domain and the plan memo serve every run of a scenario: build them
+    once per worker process."""
+    cached = _CONTEXTS.get(scenario_json)
     if cached is None:
-        cached = FloorPlanServices.from_scenario(Scenario.model_validate_json(scenario_json))
-        _SERVICES_CACHE.clear()
-        _SERVICES_CACHE[scenario_json] = cached
+        cached = RunContext.for_scenario(Scenario.model_validate_json(scenario_json))
+        _CONTEXTS.clear()
+        _CONTEXTS[scenario_json] = cached
     return cached
 
 
@@ -153,9 +152,21 @@ def _write_provenance(scenario: Scenario, out_dir: Path) -> None:
 
 
 CSV_FIELDS = (
-    "scheme", "seed", "success", "deliveries", "path_length_m", "total_time_s", "task_time_s",
-    "verify_time_s", "search_time_s", "failed_task_behaviors", "verify_runs", "search_runs",
-    "replans", "deadline_overruns", "messages",
+    "scheme",
+    "seed",
+    "success",
+    "deliveries",
+    "path_length_m",
+    "total_time_s",
+    "task_time_s",
+    "verify_time_s",
+    "search_time_s",
+    "failed_task_behaviors",
+    "verify_runs",
+    "search_runs",
+    "replans",
+    "deadline_overruns",
+    "messages",
 )
 
 
@@ -165,12 +176,25 @@ def summary_csv(records: Sequence[RunRecord]) -> str:
     writer.writerow(CSV_FIELDS)
     for rec in records:
         m = rec.metrics
-        writer.writerow([
-            m.scheme, m.seed, int(m.success), m.deliveries, f"{m.path_length_m:.3f}",
-            f"{m.total_time_s:.3f}", f"{m.task_time_s:.3f}", f"{m.verify_time_s:.3f}",
-            f"{m.search_time_s:.3f}", m.failed_task_behaviors, m.observations.get("verify", 0),
-            m.observations.get("search", 0), m.replans, m.deadline_overruns, m.messages,
-        ])
+        writer.writerow(
+            [
+                m.scheme,
+                m.seed,
+                int(m.success),
+                m.deliveries,
+                f"{m.path_length_m:.3f}",
+                f"{m.total_time_s:.3f}",
+                f"{m.task_time_s:.3f}",
+                f"{m.verify_time_s:.3f}",
+                f"{m.search_time_s:.3f}",
+                m.failed_task_behaviors,
+                m.observations.get("verify", 0),
+                m.observations.get("search", 0),
+                m.replans,
+                m.deadline_overruns,
+                m.messages,
+            ]
+        )
     return buffer.getvalue()
 
 

@@ -113,8 +113,9 @@ def compute_metrics(
         if task.max_s is not None and end - task.start_s > task.max_s + 1e-6:
             overruns += 1
         label = f"{task.name}({', '.join(a for a in task.args if a != 'here')})"
-        steps.append(StepTime(label, round(task_s, 3), round(extra["verify"], 3),
-                              round(extra["search"], 3)))
+        steps.append(
+            StepTime(label, round(task_s, 3), round(extra["verify"], 3), round(extra["search"], 3))
+        )
     counts = Counter(o.name for o in observations)
     plans = sum(1 for r in records if r["msg"].get("type") == "task_sequence")
     return RunMetrics(

@@ -22,7 +22,8 @@ from activeobs.domains.library import LibraryDomain
 from activeobs.experiments.metrics import RunMetrics, compute_metrics
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
-from activeobs.planning.engines import make_planner
+from activeobs.planning.cache import CachingPlanner
+from activeobs.planning.engines import TaskPlanner, make_planner
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
 from activeobs.runtime.runner import RunOutcome, Runtime
@@ -37,12 +38,31 @@ TASK_BEHAVIORS = ("goto_shelf", "goto_table", "fetch", "place")
 
 
 @dataclass(frozen=True)
+class RunContext:
+    """What the runs of one scenario share within a process: the map's viewpoints and paths,
+    the parsed domain, and a planner whose memo spares identical planning calls."""
+
+    services: FloorPlanServices
+    domain: LibraryDomain
+    planner: TaskPlanner
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, *, planner: str = "fast-downward") -> RunContext:
+        return cls(
+            FloorPlanServices.from_scenario(scenario),
+            LibraryDomain.from_scenario(scenario),
+            CachingPlanner(make_planner(planner)),
+        )
+
+
+@dataclass(frozen=True)
 class RunArtifacts:
     outcome: RunOutcome
     metrics: RunMetrics
     trace: bytes
     sim_log: str
     trajectory: tuple[tuple[float, float, float], ...]
+    planning_times_s: tuple[float, ...]
 
 
 def initial_knowledge(
@@ -53,8 +73,12 @@ def initial_knowledge(
     if scheme.reads_ground_truth:
         for book, place in sorted(true_places.items()):
             if place is not None:
-                kb.tell(Fact("on", (book, place)), t_s=0.0, source=Source.INFERRED,
-                        reason="ground truth (oracle)")
+                kb.tell(
+                    Fact("on", (book, place)),
+                    t_s=0.0,
+                    source=Source.INFERRED,
+                    reason="ground truth (oracle)",
+                )
         return kb
     for prior in scenario.knowledge.prior:
         kb.tell(
@@ -70,15 +94,13 @@ def initial_knowledge(
 def build_agents(
     scenario: Scenario,
     scheme: ObservationScheme,
-    services: FloorPlanServices,
+    context: RunContext,
     kb: KnowledgeBase,
     robot: SkillServer,
-    *,
-    planner: str = "fast-downward",
 ) -> list[Agent]:
     threshold = scenario.knowledge.threshold
     decay = ExponentialDecay.from_scenario(scenario.knowledge)
-    domain = LibraryDomain.from_scenario(scenario)
+    services = context.services
     camera = scenario.camera
     tasks = tuple((t.book, t.to) for t in scenario.tasks)
     agents: list[Agent] = [
@@ -91,8 +113,8 @@ def build_agents(
             absence_confidence=1.0 - camera.miss_probability,
         ),
         TaskDecisionAgent(
-            domain,
-            make_planner(planner),
+            context.domain,
+            context.planner,
             scheme,
             decay,
             services.place_travel_s,
@@ -107,8 +129,10 @@ def build_agents(
         ),
         SchedulerAgent(services, safety_margin_s=scenario.scheduling.safety_margin_s),
     ]
-    limits = {ObservationKind.VERIFY: scenario.limits.verify_s,
-              ObservationKind.SEARCH: scenario.limits.search_s}
+    limits = {
+        ObservationKind.VERIFY: scenario.limits.verify_s,
+        ObservationKind.SEARCH: scenario.limits.search_s,
+    }
     for kind in (ObservationKind.SEARCH, ObservationKind.VERIFY):
         agents.append(
             ObservationExecAgent(
@@ -135,15 +159,14 @@ def run_scenario(
     scheme: str | ObservationScheme,
     *,
     seed: int | None = None,
-    planner: str = "fast-downward",
-    services: FloorPlanServices | None = None,
+    context: RunContext | None = None,
     max_time_s: float = 7200.0,
     trace_feedback: bool = True,
 ) -> RunArtifacts:
-    """Run one scheme on one scenario. `services` may be passed to reuse the map's viewpoints."""
+    """Run one scheme on one scenario. Pass a `context` to share set-up between runs."""
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
-    services = services or FloorPlanServices.from_scenario(scenario)
+    context = context or RunContext.for_scenario(scenario)
     sim = make("library", scenario)
     sim.reset(seed=run_seed)
     kb = initial_knowledge(scenario, chosen, sim.ground_truth.book_places())
@@ -151,7 +174,7 @@ def run_scenario(
     bus = InProcessBus(clock)
     recorder = TraceRecorder(include_feedback=trace_feedback)
     bus.subscribe("**", recorder, subscriber="trace")
-    agents = build_agents(scenario, chosen, services, kb, SkillServer(sim), planner=planner)
+    agents = build_agents(scenario, chosen, context, kb, SkillServer(sim))
     runtime = Runtime(
         clock=clock,
         bus=bus,
@@ -172,4 +195,12 @@ def run_scenario(
         deliveries_planned=len(scenario.tasks),
     )
     trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
-    return RunArtifacts(outcome, metrics, recorder.to_bytes(), sim.event_log_jsonl(), trajectory)
+    decision = next(a for a in agents if isinstance(a, TaskDecisionAgent))
+    return RunArtifacts(
+        outcome,
+        metrics,
+        recorder.to_bytes(),
+        sim.event_log_jsonl(),
+        trajectory,
+        tuple(decision.planning_times_s),
+    )

@@ -48,14 +48,14 @@ class PlannerUnavailableError(ActiveObsError):
 
 
 @dataclass(frozen=True)
-class _PddlFiles:
+class PddlFiles:
     domain: Path
     problem: Path
     workdir: Path
 
 
 @dataclass(frozen=True)
-class _EngineOutcome:
+class EngineOutcome:
     """What an engine run produced: a status and, when SOLVED, the plan file's text."""
 
     status: PlanStatus
@@ -88,7 +88,7 @@ class TaskPlanner(ABC):
         writer = PDDLWriter(problem)
         with tempfile.TemporaryDirectory(prefix="activeobs-plan-") as tmp:
             workdir = Path(tmp)
-            files = _PddlFiles(workdir / "domain.pddl", workdir / "problem.pddl", workdir)
+            files = PddlFiles(workdir / "domain.pddl", workdir / "problem.pddl", workdir)
             writer.write_domain(str(files.domain))
             writer.write_problem(str(files.problem))
             outcome = self._run(files, deadline_s=start_s + timeout_s)
@@ -107,7 +107,7 @@ class TaskPlanner(ABC):
         return problem
 
     @abstractmethod
-    def _run(self, files: _PddlFiles, *, deadline_s: float) -> _EngineOutcome: ...
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome: ...
 
 
 # Both engines ground with Python sets of strings: without a fixed hash seed, the same problem
@@ -250,7 +250,7 @@ class FastDownwardPlanner(TaskPlanner):
     def name(self) -> str:
         return "fast-downward"
 
-    def _run(self, files: _PddlFiles, *, deadline_s: float) -> _EngineOutcome:
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome:
         sas_path = files.workdir / "output.sas"
         # The translator bundled with the binary, as Fast Downward's own driver runs it.
         python_path = os.pathsep.join(
@@ -271,11 +271,11 @@ class FastDownwardPlanner(TaskPlanner):
             env={**os.environ, "PYTHONPATH": python_path, **_FIXED_HASH_SEED},
         )
         if translate.timed_out:
-            return _EngineOutcome(PlanStatus.TIMEOUT, message="timed out in the translator")
+            return EngineOutcome(PlanStatus.TIMEOUT, message="timed out in the translator")
         if translate.returncode == 10:
-            return _EngineOutcome(PlanStatus.UNSOLVABLE, message="translator: proved unsolvable")
+            return EngineOutcome(PlanStatus.UNSOLVABLE, message="translator: proved unsolvable")
         if translate.returncode != 0:
-            return _EngineOutcome(PlanStatus.ERROR, message=_describe("translator", translate))
+            return EngineOutcome(PlanStatus.ERROR, message=_describe("translator", translate))
         plan_path = files.workdir / "plan"
         search = run_until(
             [
@@ -291,26 +291,26 @@ class FastDownwardPlanner(TaskPlanner):
         )
         return self._search_outcome(search, plan_path)
 
-    def _search_outcome(self, search: ProcessOutcome, plan_path: Path) -> _EngineOutcome:
+    def _search_outcome(self, search: ProcessOutcome, plan_path: Path) -> EngineOutcome:
         code = search.returncode
         best = _best_plan_file(plan_path)
         if code == 0:
             if best is None:
-                return _EngineOutcome(PlanStatus.ERROR, message="search succeeded without a plan")
-            return _EngineOutcome(PlanStatus.SOLVED, best.read_text())
+                return EngineOutcome(PlanStatus.ERROR, message="search succeeded without a plan")
+            return EngineOutcome(PlanStatus.SOLVED, best.read_text())
         if code is None or code in _FD_OUT_OF_TIME:
             if best is not None:
                 msg = "stopped at the time limit; best plan so far"
-                return _EngineOutcome(PlanStatus.SOLVED, best.read_text(), msg)
-            return _EngineOutcome(PlanStatus.TIMEOUT, message="timed out in the search")
+                return EngineOutcome(PlanStatus.SOLVED, best.read_text(), msg)
+            return EngineOutcome(PlanStatus.TIMEOUT, message="timed out in the search")
         if code in _FD_UNSOLVABLE:
-            return _EngineOutcome(PlanStatus.UNSOLVABLE, message=f"search: {_FD_UNSOLVABLE[code]}")
+            return EngineOutcome(PlanStatus.UNSOLVABLE, message=f"search: {_FD_UNSOLVABLE[code]}")
         if code == _FD_INCOMPLETE:
             msg = "search: no plan found (the search is incomplete)"
-            return _EngineOutcome(PlanStatus.UNSOLVABLE, message=msg)
+            return EngineOutcome(PlanStatus.UNSOLVABLE, message=msg)
         if code in _FD_OUT_OF_MEMORY:
-            return _EngineOutcome(PlanStatus.ERROR, message="search: out of memory")
-        return _EngineOutcome(PlanStatus.ERROR, message=_describe("search", search))
+            return EngineOutcome(PlanStatus.ERROR, message="search: out of memory")
+        return EngineOutcome(PlanStatus.ERROR, message=_describe("search", search))
 
 
 def _describe(component: str, outcome: ProcessOutcome) -> str:
@@ -366,7 +366,7 @@ class PyperplanPlanner(TaskPlanner):
     def _prepare(self, problem: Problem) -> Problem:
         return without_action_costs(problem)
 
-    def _run(self, files: _PddlFiles, *, deadline_s: float) -> _EngineOutcome:
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome:
         run = run_until(
             [
                 sys.executable,
@@ -386,13 +386,13 @@ class PyperplanPlanner(TaskPlanner):
             env={**os.environ, **_FIXED_HASH_SEED},
         )
         if run.timed_out:
-            return _EngineOutcome(PlanStatus.TIMEOUT, message="timed out in pyperplan")
+            return EngineOutcome(PlanStatus.TIMEOUT, message="timed out in pyperplan")
         if run.returncode != 0:
-            return _EngineOutcome(PlanStatus.ERROR, message=_describe("pyperplan", run))
+            return EngineOutcome(PlanStatus.ERROR, message=_describe("pyperplan", run))
         solution = files.problem.with_name(files.problem.name + ".soln")
         if not solution.exists():
-            return _EngineOutcome(PlanStatus.UNSOLVABLE, message="pyperplan found no plan")
-        return _EngineOutcome(PlanStatus.SOLVED, solution.read_text())
+            return EngineOutcome(PlanStatus.UNSOLVABLE, message="pyperplan found no plan")
+        return EngineOutcome(PlanStatus.SOLVED, solution.read_text())
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,9 +25,7 @@ class Bus(Protocol):
         """`pattern` is a topic, or a prefix ending in '/**', or '**' for every topic."""
         ...
 
-    def request(
-        self, topic: str, payload: Payload, *, sender: str, on_reply: Handler
-    ) -> None:
+    def request(self, topic: str, payload: Payload, *, sender: str, on_reply: Handler) -> None:
         """Publish a request; `on_reply` receives the one reply."""
         ...
 
@@ -87,9 +85,7 @@ class InProcessBus:
     def publish(self, topic: str, payload: Payload, *, sender: str) -> None:
         self._enqueue(topic, payload, sender, reply_to="")
 
-    def request(
-        self, topic: str, payload: Payload, *, sender: str, on_reply: Handler
-    ) -> None:
+    def request(self, topic: str, payload: Payload, *, sender: str, on_reply: Handler) -> None:
         reply_topic = f"_reply/{sender}/{self._seq + 1}"
         self._reply_handlers[reply_topic] = on_reply
         self._enqueue(topic, payload, sender, reply_to=reply_topic)

@@ -26,7 +26,7 @@ class VirtualWorld(Protocol):
     def next_event_s(self) -> float | None: ...
 
 
-class RunTimeout(RuntimeError):
+class RunStalledError(RuntimeError):
     pass
 
 
@@ -88,7 +88,7 @@ class Runtime:
                 target = max(upcoming, now)
             stalled = stalled + 1 if target <= now else 0
             if stalled > 1000:
-                raise RunTimeout(f"virtual time is stuck at {now:.3f} s")
+                raise RunStalledError(f"virtual time is stuck at {now:.3f} s")
             self._world.advance(target)
             self._clock.advance_to(target)
             for agent in self._agents:
@@ -110,4 +110,4 @@ class Runtime:
             if self._bus.pending() == 0:
                 return
             self._bus.dispatch()
-        raise RunTimeout(f"agents did not settle at t={now:.2f} s")
+        raise RunStalledError(f"agents did not settle at t={now:.2f} s")

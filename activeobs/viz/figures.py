@@ -84,11 +84,13 @@ def trajectories(records: Sequence[RunRecord], scenario: Scenario, out_dir: Path
     for k, scheme in enumerate(schemes):
         ax = fig.add_subplot(rows, cols, k + 1)
         rec = first[scheme]
-        draw_map(ax, scenario, trajectory=rec.trajectory, show_access_poses=False,
-                 legend=k == 0)
+        draw_map(ax, scenario, trajectory=rec.trajectory, show_access_poses=False, legend=k == 0)
         m = rec.metrics
-        ax.set_title(f"{scheme}: {m.path_length_m:.1f} m, {m.total_time_s:.0f} s "
-                     f"(seed {m.seed})", color=_colour(scheme), fontweight="bold")
+        ax.set_title(
+            f"{scheme}: {m.path_length_m:.1f} m, {m.total_time_s:.0f} s (seed {m.seed})",
+            color=_colour(scheme),
+            fontweight="bold",
+        )
     fig.suptitle("Robot trajectories (one run per scheme)")
     fig.tight_layout()
     return _save(fig, out_dir, "trajectories")
@@ -110,11 +112,16 @@ def path_time(records: Sequence[RunRecord], out_dir: Path) -> list[Path]:
             values = [float(getattr(r.metrics, attr)) for r in by[scheme]]
             means.append(statistics.fmean(values))
             sds.append(statistics.stdev(values) if len(values) > 1 else 0.0)
-        bars = ax.bar(schemes, means, yerr=sds, capsize=6,
-                      color=[_colour(s) for s in schemes])
+        bars = ax.bar(schemes, means, yerr=sds, capsize=6, color=[_colour(s) for s in schemes])
         for bar, mean in zip(bars, means, strict=True):
-            ax.annotate(f"{mean:.1f}", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
-                        ha="center", va="bottom", xytext=(0, 3), textcoords="offset points")
+            ax.annotate(
+                f"{mean:.1f}",
+                (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                ha="center",
+                va="bottom",
+                xytext=(0, 3),
+                textcoords="offset points",
+            )
         ax.set_ylabel(f"{what} ({unit})")
         ax.set_title(f"{what}, mean ± sd over {len(by[schemes[0]])} runs")
         ax.spines[["top", "right"]].set_visible(False)
@@ -127,8 +134,10 @@ def step_times(records: Sequence[RunRecord], out_dir: Path) -> list[Path]:
     schemes = _ordered(list(first))
     fig = Figure(figsize=(11, 3.3 * len(schemes)))
     FigureCanvasAgg(fig)
-    top = max((s.task_s + s.verify_s + s.search_s for r in first.values()
-               for s in r.metrics.steps), default=1.0)
+    top = max(
+        (s.task_s + s.verify_s + s.search_s for r in first.values() for s in r.metrics.steps),
+        default=1.0,
+    )
     for k, scheme in enumerate(schemes):
         ax: Axes = fig.add_subplot(len(schemes), 1, k + 1)
         steps = first[scheme].metrics.steps
@@ -139,14 +148,22 @@ def step_times(records: Sequence[RunRecord], out_dir: Path) -> list[Path]:
         # Bottom to top in the order they ran: observations before or during the task behavior.
         ax.bar(x, verify, color=KIND_COLOURS["verify"], label="verify")
         ax.bar(x, search, bottom=verify, color=KIND_COLOURS["search"], label="search")
-        ax.bar(x, task, bottom=[v + s for v, s in zip(verify, search, strict=True)],
-               color=KIND_COLOURS["task"], label="task behavior")
+        ax.bar(
+            x,
+            task,
+            bottom=[v + s for v, s in zip(verify, search, strict=True)],
+            color=KIND_COLOURS["task"],
+            label="task behavior",
+        )
         ax.set_xticks(x, [s.label for s in steps], rotation=30, ha="right", fontsize=8)
         ax.set_ylim(0, top * 1.1)
         ax.set_ylabel("time (s)")
         m = first[scheme].metrics
-        ax.set_title(f"{scheme}: time per task step (total {m.total_time_s:.0f} s)",
-                     color=_colour(scheme), fontweight="bold")
+        ax.set_title(
+            f"{scheme}: time per task step (total {m.total_time_s:.0f} s)",
+            color=_colour(scheme),
+            fontweight="bold",
+        )
         ax.spines[["top", "right"]].set_visible(False)
         if k == 0:
             ax.legend(loc="upper right", fontsize=8)
@@ -176,24 +193,33 @@ def timeline(records: Sequence[RunRecord], trace_dir: Path, out_dir: Path) -> li
             lane = lanes.index(interval.name) if interval.name in lanes else len(lanes) - 1
             stop = interval.end_s if interval.end_s is not None else m.total_time_s
             kind = "task" if interval.category == "task" else interval.name
-            ax.broken_barh([(interval.start_s, stop - interval.start_s)], (lane - 0.4, 0.8),
-                           facecolors=KIND_COLOURS.get(kind, "#999999"),
-                           edgecolors="black" if interval.failed else "none",
-                           hatch="xx" if interval.failed else None, linewidth=0.8)
+            ax.broken_barh(
+                [(interval.start_s, stop - interval.start_s)],
+                (lane - 0.4, 0.8),
+                facecolors=KIND_COLOURS.get(kind, "#999999"),
+                edgecolors="black" if interval.failed else "none",
+                hatch="xx" if interval.failed else None,
+                linewidth=0.8,
+            )
         ax.set_yticks(range(len(lanes)), lanes, fontsize=8)
         ax.set_xlim(0, end * 1.02)
         ax.invert_yaxis()
-        ax.set_title(f"{scheme}: behaviors over time", color=_colour(scheme),
-                     fontweight="bold", fontsize=10)
+        ax.set_title(
+            f"{scheme}: behaviors over time", color=_colour(scheme), fontweight="bold", fontsize=10
+        )
         ax.grid(axis="x", alpha=0.3)
         if k == len(schemes) - 1:
             ax.set_xlabel("virtual time (s)")
     fig.legend(
-        handles=[Patch(color=KIND_COLOURS["task"], label="task behavior"),
-                 Patch(color=KIND_COLOURS["verify"], label="verify"),
-                 Patch(color=KIND_COLOURS["search"], label="search"),
-                 Patch(facecolor="white", edgecolor="black", hatch="xx", label="failed")],
-        loc="upper right", ncol=4, fontsize=8,
+        handles=[
+            Patch(color=KIND_COLOURS["task"], label="task behavior"),
+            Patch(color=KIND_COLOURS["verify"], label="verify"),
+            Patch(color=KIND_COLOURS["search"], label="search"),
+            Patch(facecolor="white", edgecolor="black", hatch="xx", label="failed"),
+        ],
+        loc="upper right",
+        ncol=4,
+        fontsize=8,
     )
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     return _save(fig, out_dir, "timeline")

@@ -22,10 +22,24 @@ from activeobs.world.pose import Pose2D
 from tests.agents.conftest import FlatMap, Harness
 
 PLACES = {"shelf_a": Pose2D(10.0, 0.0), "table_b": Pose2D(20.0, 0.0)}
-GOTO = TaskStep("p1.0", "goto_shelf", ("here", "shelf_a"), (on("book", "shelf_a"),),
-                estimate_s=10.0, max_duration_s=30.0, target_place="shelf_a")
-FETCH = TaskStep("p1.1", "fetch", ("book", "shelf_a"), (on("book", "shelf_a"),),
-                 estimate_s=25.0, max_duration_s=60.0, target_place="shelf_a")
+GOTO = TaskStep(
+    "p1.0",
+    "goto_shelf",
+    ("here", "shelf_a"),
+    (on("book", "shelf_a"),),
+    estimate_s=10.0,
+    max_duration_s=30.0,
+    target_place="shelf_a",
+)
+FETCH = TaskStep(
+    "p1.1",
+    "fetch",
+    ("book", "shelf_a"),
+    (on("book", "shelf_a"),),
+    estimate_s=25.0,
+    max_duration_s=60.0,
+    target_place="shelf_a",
+)
 
 
 def make(harness: Callable[..., Harness]) -> Harness:
@@ -50,8 +64,17 @@ def request(h: Harness, end: Pose2D | None, work_s: float = 8.0) -> list[Schedul
         assert isinstance(envelope.payload, ScheduleReply)
         replies.append(envelope.payload)
 
-    req = ScheduleRequest("r1", "observation_exec.verify", "verify-1", ObservationKind.VERIFY,
-                          0.0, work_s, end, False, h.clock.now_s())
+    req = ScheduleRequest(
+        "r1",
+        "observation_exec.verify",
+        "verify-1",
+        ObservationKind.VERIFY,
+        0.0,
+        work_s,
+        end,
+        False,
+        h.clock.now_s(),
+    )
     h.request(topics.SCHEDULE_REQUEST, req, got)
     return replies
 

@@ -26,7 +26,7 @@ from activeobs.planning import (
     PlanStatus,
     TaskPlanner,
 )
-from activeobs.planning.engines import _EngineOutcome, _PddlFiles
+from activeobs.planning.engines import EngineOutcome, PddlFiles
 
 PAPER_GOALS = {"book_1": "table_4", "book_2": "table_2", "book_3": "table_3"}
 PRIOR_PLACES = {"book_1": "shelf_1", "book_2": "shelf_2", "book_3": "shelf_3"}
@@ -39,7 +39,7 @@ class NoEngine(TaskPlanner):
     def name(self) -> str:
         return "no-engine"
 
-    def _run(self, files: _PddlFiles, *, deadline_s: float) -> _EngineOutcome:
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome:
         raise AssertionError("the engine should not run")
 
 

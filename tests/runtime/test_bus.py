@@ -74,7 +74,7 @@ def test_handler_error_names_agent_and_topic() -> None:
 
     bus.subscribe("t", boom, subscriber="broken_agent")
     bus.publish("t", ScheduleRelease("r", 0.0), sender="s")
-    with pytest.raises(DeliveryError, match="broken_agent.*'t'.*ZeroDivisionError"):
+    with pytest.raises(DeliveryError, match=r"broken_agent.*'t'.*ZeroDivisionError"):
         bus.dispatch()
 
 
@@ -88,7 +88,7 @@ def test_livelock_is_detected() -> None:
 
 def test_wrong_schema_version_and_garbage_are_rejected() -> None:
     envelope = Envelope("t", "alice", 1, 0.0, ScheduleRelease("r", 0.0), schema_version=99)
-    with pytest.raises(MessageError, match="alice.*version 99"):
+    with pytest.raises(MessageError, match=r"alice.*version 99"):
         decode(encode(envelope))
     with pytest.raises(MessageError, match="undecodable"):
         decode(b"\x93garbage")

@@ -99,7 +99,10 @@ def test_goal_in_a_walled_off_corner_fails_without_hanging(
     sim = LibrarySim(boxed)
     result = run(sim, NavigateGoal(pose=Pose2D(14.0, 0.8)))
     assert result.state is SkillState.FAILED
-    assert result.reason == "no collision-free path from (8.00, 0.80) to (14.00, 0.80)"
+    start = boxed.robot.start
+    assert result.reason == (
+        f"no collision-free path from ({start.x_m:.2f}, {start.y_m:.2f}) to (14.00, 0.80)"
+    )
 
 
 def test_feedback_reports_progress_at_the_requested_time(sim: LibrarySim) -> None:
