@@ -38,6 +38,49 @@ def per_call_us(calls: int, body: Callable[[int], object]) -> float:
     return (time.perf_counter() - start) / calls * 1e6
 
 
+def bench(n_facts: int, calls: int) -> str:
+    """One table row: microseconds per call of each operation."""
+    rng = random.Random(1)
+    picks = [rng.randrange(n_facts) for _ in range(calls)]
+
+    kb, facts = populated(n_facts, random.Random(2))
+
+    def refresh(i: int) -> object:
+        return kb.tell(facts[picks[i]], t_s=float(i), source=Source.OBSERVED, confidence=0.9)
+
+    refresh_us = per_call_us(calls, refresh)
+
+    kb, facts = populated(n_facts, random.Random(2))
+
+    def read(i: int) -> object:
+        return kb.confidence(facts[picks[i]], float(i))
+
+    read_us = per_call_us(calls, read)
+
+    def move(i: int) -> object:
+        book = f"book_{picks[i]}"
+        return kb.tell(on(book, f"shelf_{i % 50}"), t_s=float(i), source=Source.OBSERVED)
+
+    move_us = per_call_us(calls, move)
+
+    # Prior facts were seen in the last 900 s with confidence 0.9: they cross 0.6 between
+    # t = -549 s and t = 351 s. Sweep that window so that every call has work to do.
+    kb, facts = populated(n_facts, random.Random(2))
+    step_s = 900.0 / calls
+    due_counts: list[int] = []
+
+    def due(i: int) -> object:
+        found = kb.due_crossings(-549.0 + step_s * i, THRESHOLD)
+        due_counts.append(len(found))
+        return found
+
+    due_us = per_call_us(calls, due)
+    return (
+        f"{n_facts:>6} {refresh_us:>15.2f} {move_us:>12.2f} {read_us:>11.2f} "
+        f"{due_us:>14.2f} {sum(due_counts) / calls:>9.3f}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=20_000)
@@ -45,48 +88,12 @@ def main() -> None:
     calls: int = args.calls
 
     print(f"knowledge base, {calls} calls each, microseconds per call")
-    print(f"{'facts':>6} {'tell (refresh)':>15} {'tell (move)':>12} {'confidence':>11} "
-          f"{'due_crossings':>14} {'due/call':>9}")
+    print(
+        f"{'facts':>6} {'tell (refresh)':>15} {'tell (move)':>12} {'confidence':>11} "
+        f"{'due_crossings':>14} {'due/call':>9}"
+    )
     for n_facts in (100, 10_000):
-        rng = random.Random(1)
-        picks = [rng.randrange(n_facts) for _ in range(calls)]
-
-        kb, facts = populated(n_facts, random.Random(2))
-
-        def refresh(i: int) -> object:
-            return kb.tell(facts[picks[i]], t_s=float(i), source=Source.OBSERVED, confidence=0.9)
-
-        refresh_us = per_call_us(calls, refresh)
-
-        kb, facts = populated(n_facts, random.Random(2))
-
-        def read(i: int) -> object:
-            return kb.confidence(facts[picks[i]], float(i))
-
-        read_us = per_call_us(calls, read)
-
-        def move(i: int) -> object:
-            book = f"book_{picks[i]}"
-            return kb.tell(on(book, f"shelf_{i % 50}"), t_s=float(i), source=Source.OBSERVED)
-
-        move_us = per_call_us(calls, move)
-
-        # Prior facts were seen in the last 900 s with confidence 0.9: they cross 0.6 between
-        # t = -549 s and t = 351 s. Sweep that window so that every call has work to do.
-        kb, facts = populated(n_facts, random.Random(2))
-        step_s = 900.0 / calls
-        due_counts: list[int] = []
-
-        def due(i: int) -> object:
-            found = kb.due_crossings(-549.0 + step_s * i, THRESHOLD)
-            due_counts.append(len(found))
-            return found
-
-        due_us = per_call_us(calls, due)
-        print(
-            f"{n_facts:>6} {refresh_us:>15.2f} {move_us:>12.2f} {read_us:>11.2f} "
-            f"{due_us:>14.2f} {sum(due_counts) / calls:>9.3f}"
-        )
+        print(bench(n_facts, calls))
 
 
 if __name__ == "__main__":

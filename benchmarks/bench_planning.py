@@ -61,7 +61,9 @@ def main() -> None:
         planners.append(("pyperplan (no costs)", make_planner("pyperplan")))
 
     print(f"replanning, {args.repeats} repeats, synthetic library seed 1, 2 cores")
-    print(f"{'books':>5}  {'planner':<26} {'median s':>9} {'p99 s':>8} {'travel s':>9} {'steps':>5}")
+    print(
+        f"{'books':>5}  {'planner':<26} {'median s':>9} {'p99 s':>8} {'travel s':>9} {'steps':>5}"
+    )
     for n_books in args.books:
         scenario = synthetic_library(n_books, seed=1)
         domain = LibraryDomain(definition, scenario)

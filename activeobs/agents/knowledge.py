@@ -34,6 +34,10 @@ class KnowledgeAgent(Agent):
         self._watched = watched_objects
         self._sighting_confidence = sighting_confidence
         self._absence_confidence = absence_confidence
+        self._books_on: dict[str, set[str]] = {}
+        for belief in kb.beliefs():
+            if belief.fact.predicate == "on":
+                self._books_on.setdefault(belief.fact.args[1], set()).add(belief.fact.args[0])
 
     @property
     def kb(self) -> KnowledgeBase:
@@ -78,13 +82,15 @@ class KnowledgeAgent(Agent):
         t_s = update.t_s
         changes: list[KnowledgeChange] = []
         for fact in update.retracted:
-            changes += self._kb.retract(fact, t_s=t_s, reason=update.reason)
+            changes += self._track(self._kb.retract(fact, t_s=t_s, reason=update.reason))
         for fact in update.denied:
-            changes += self._kb.tell_not(
-                fact, t_s=t_s, source=Source.OBSERVED, reason=update.reason
+            changes += self._track(
+                self._kb.tell_not(fact, t_s=t_s, source=Source.OBSERVED, reason=update.reason)
             )
         for fact in update.asserted:
-            changes += self._kb.tell(fact, t_s=t_s, source=Source.OBSERVED, reason=update.reason)
+            changes += self._track(
+                self._kb.tell(fact, t_s=t_s, source=Source.OBSERVED, reason=update.reason)
+            )
         if update.scan is not None:
             changes += self._apply_scan(update)
         if changes:
@@ -100,43 +106,51 @@ class KnowledgeAgent(Agent):
         seen_at: dict[str, set[str]] = {}
         for sighting in scan.sightings:
             seen_at.setdefault(sighting.place, set()).add(sighting.book)
-            changes += self._kb.tell(
-                Fact("on", (sighting.book, sighting.place)),
-                t_s=scan.t_s,
-                source=Source.OBSERVED,
-                confidence=self._sighting_confidence,
-                reason=update.reason,
+            changes += self._track(
+                self._kb.tell(
+                    Fact("on", (sighting.book, sighting.place)),
+                    t_s=scan.t_s,
+                    source=Source.OBSERVED,
+                    confidence=self._sighting_confidence,
+                    reason=update.reason,
+                )
             )
         for place in scan.places_covered:
             seen = seen_at.get(place, set())
-            absent = [b for b in self._watched if b not in seen]
-            # A book believed on a covered place but not seen there is gone from it.
-            for belief in self._kb.beliefs():
-                fact = belief.fact
-                book = fact.args[0]
-                on_place = fact.predicate == "on" and fact.args[1] == place
-                if on_place and book not in seen and book not in absent:
-                    absent.append(book)
+            # Watched books not seen there, and any book believed there but not seen: gone.
+            believed_here = sorted(self._books_on.get(place, set()))
+            absent = [b for b in dict.fromkeys([*self._watched, *believed_here]) if b not in seen]
             for book in absent:
-                changes += self._kb.tell_not(
-                    Fact("on", (book, place)),
-                    t_s=scan.t_s,
-                    source=Source.OBSERVED,
-                    confidence=self._absence_confidence,
-                    reason=f"{update.reason}: not seen on covered {place}",
+                changes += self._track(
+                    self._kb.tell_not(
+                        Fact("on", (book, place)),
+                        t_s=scan.t_s,
+                        source=Source.OBSERVED,
+                        confidence=self._absence_confidence,
+                        reason=f"{update.reason}: not seen on covered {place}",
+                    )
                 )
         return changes
 
-    def _wire(self, change: KnowledgeChange) -> BeliefChange:
-        confidence = 1.0
-        if change.kind in (ChangeKind.ASSERTED, ChangeKind.REFRESHED):
-            belief = self._kb.belief(change.fact)
-            if belief is not None:
-                confidence = belief.initial_confidence
-        elif change.kind is ChangeKind.DENIED:
-            negative = self._kb.negative(change.fact)
-            if negative is not None:
-                confidence = negative.initial_confidence
+    def _track(self, changes: list[KnowledgeChange]) -> list[KnowledgeChange]:
+        """Keep the index of books believed on each place in step with the base."""
+        for change in changes:
+            if change.fact.predicate != "on":
+                continue
+            book, place = change.fact.args
+            if change.kind in (ChangeKind.ASSERTED, ChangeKind.REFRESHED):
+                self._books_on.setdefault(place, set()).add(book)
+            elif change.kind in (ChangeKind.RETRACTED, ChangeKind.DENIED):
+                self._books_on.get(place, set()).discard(book)
+        return changes
+
+    @staticmethod
+    def _wire(change: KnowledgeChange) -> BeliefChange:
         return BeliefChange(
-            str(change.kind), change.fact, str(change.source), change.t_s, confidence, change.reason
+            str(change.kind),
+            change.fact,
+            str(change.source),
+            change.t_s,
+            change.confidence,
+            change.reason,
         )

@@ -83,6 +83,10 @@ class FloorPlanServices:
             scan_s=scenario.durations.scan_s,
         )
 
+    def with_scan_s(self, scan_s: float) -> FloorPlanServices:
+        """The same map with another scan duration (viewpoints are not recomputed)."""
+        return FloorPlanServices(self._floorplan, self._estimator, self._viewpoints, scan_s=scan_s)
+
     @property
     def floorplan(self) -> FloorPlan:
         return self._floorplan

@@ -43,6 +43,7 @@ from activeobs.world.pose import Pose2D
 
 NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 AT_VIEWPOINT_M = 0.05
+EXACT_PER_PLACE = 4
 
 
 @dataclass(frozen=True)
@@ -228,28 +229,37 @@ class ObservationExecAgent(Agent):
             return None
         goal_pose = self._map.access_pose(nav.target_place)
         direct_s = self._map.travel_s(pose, goal_pose)
-        best: Opportunity | None = None
+        # Straight-line bounds first, then exact path queries in order of the bound, stopping
+        # as soon as no remaining candidate can beat the best found.
+        bounded: list[tuple[float, int, str, str, Pose2D, float]] = []
         for goal in self._pending.values():
             if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
                 continue
             for place in self._candidates(goal):
                 for vp in self._map.viewpoints(place):
                     work_s = self._map.scan_work_s(vp, place)
-                    # Cheap bounds first: most viewpoints are far from the route.
                     lower_to = self._map.lower_bound_s(pose, vp)
                     if self._limit_s is not None and lower_to + work_s > self._limit_s:
                         continue
                     lower = lower_to + work_s + self._map.lower_bound_s(vp, goal_pose) - direct_s
-                    if lower > self._max_detour_s or (best is not None and lower >= best.detour_s):
-                        continue
-                    travel_s = self._map.travel_s(pose, vp)
-                    if self._limit_s is not None and travel_s + work_s > self._limit_s:
-                        continue
-                    detour_s = travel_s + work_s + self._map.travel_s(vp, goal_pose) - direct_s
-                    if detour_s > self._max_detour_s:
-                        continue
-                    if best is None or detour_s < best.detour_s:
-                        best = Opportunity(goal.obs_id, place, vp, travel_s, work_s, detour_s)
+                    if lower <= self._max_detour_s:
+                        bounded.append((lower, len(bounded), goal.obs_id, place, vp, work_s))
+        bounded.sort()
+        best: Opportunity | None = None
+        tried: dict[str, int] = {}
+        for lower, _, obs_id, place, vp, work_s in bounded:
+            if best is not None and lower >= best.detour_s:
+                break
+            # Viewpoints of one place are close together: the best few bounds decide.
+            tried[place] = tried.get(place, 0) + 1
+            if tried[place] > EXACT_PER_PLACE:
+                continue
+            travel_s = self._map.travel_s(pose, vp)
+            if self._limit_s is not None and travel_s + work_s > self._limit_s:
+                continue
+            detour_s = travel_s + work_s + self._map.travel_s(vp, goal_pose) - direct_s
+            if detour_s <= self._max_detour_s and (best is None or detour_s < best.detour_s):
+                best = Opportunity(obs_id, place, vp, travel_s, work_s, detour_s)
         return best
 
     def _request_blocking(self, goal: ObservationGoal) -> None:

@@ -87,7 +87,8 @@ class TaskBehaviorSpec(msgspec.Struct, frozen=True):
         if self.travel is not None:
             binding = self.bind(args)
             return travel_cost_s(binding[self.travel[0]], binding[self.travel[1]])
-        assert self.nominal_duration_s is not None  # a spec has either travel or a duration
+        if self.nominal_duration_s is None:
+            raise ValueError(f"{self.name} has neither `travel` nor a nominal duration")
         return self.nominal_duration_s
 
 

@@ -208,6 +208,12 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
         if not isinstance(action, InstantaneousAction):
             problems.append(f"action {name}: only instantaneous actions are supported")
             continue
+        try:
+            _preconditions(action)
+        except ValueError as exc:
+            problems.append(
+                f"action {name}: preconditions must be a conjunction of literals ({exc})"
+            )
         params = {p.name for p in action.parameters}
         used = [entry.target, *(entry.travel or ())]
         problems += [f"task_behaviors.{name}: no parameter ?{p}" for p in used if p not in params]

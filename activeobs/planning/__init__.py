@@ -2,7 +2,9 @@
 
 from activeobs.planning.engines import (
     FAST_DOWNWARD_CONFIGS,
+    EngineOutcome,
     FastDownwardPlanner,
+    PddlFiles,
     PlannerUnavailableError,
     PyperplanPlanner,
     TaskPlanner,
@@ -16,7 +18,9 @@ from activeobs.planning.result import PlannedAction, PlanResult, PlanStatus
 
 __all__ = [
     "FAST_DOWNWARD_CONFIGS",
+    "EngineOutcome",
     "FastDownwardPlanner",
+    "PddlFiles",
     "PlanResult",
     "PlanStatus",
     "PlannedAction",

@@ -15,7 +15,7 @@ from dataclasses import replace
 from unified_planning.io import PDDLWriter
 from unified_planning.model import Problem
 
-from activeobs.planning.engines import TaskPlanner
+from activeobs.planning.engines import EngineOutcome, PddlFiles, TaskPlanner
 from activeobs.planning.result import PlanResult, PlanStatus
 
 
@@ -50,5 +50,5 @@ class CachingPlanner(TaskPlanner):
                 self._memo.popitem(last=False)
         return result
 
-    def _run(self, files: object, *, deadline_s: float) -> object:  # pragma: no cover
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome:  # pragma: no cover
         raise NotImplementedError("CachingPlanner delegates solve() to its inner planner")

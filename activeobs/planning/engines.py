@@ -49,6 +49,8 @@ class PlannerUnavailableError(ActiveObsError):
 
 @dataclass(frozen=True)
 class PddlFiles:
+    """The problem as PDDL files in a scratch directory that lives for one `solve` call."""
+
     domain: Path
     problem: Path
     workdir: Path
@@ -70,7 +72,9 @@ def _tail(text: str, lines: int = 8) -> str:
 
 
 class TaskPlanner(ABC):
-    """A classical planner. Subclasses implement `_run` for one engine."""
+    """A classical planner. An adapter for another engine implements `name` and `_run` (run
+    the engine on the PDDL files until `deadline_s`, a `time.monotonic()` time; see
+    `activeobs.planning.process.run_until`) and, if needed, `_prepare`."""
 
     @property
     @abstractmethod

@@ -1,4 +1,9 @@
-"""Fakes for agent unit tests: a clock we move by hand, a bus that records, a flat map."""
+"""Fakes for agent unit tests: a clock we move by hand, a bus that records, a flat map.
+
+Each test drives one agent; the test itself plays every other agent by publishing on the topics
+of `activeobs.runtime.topics`. `make_harness` also works inside hypothesis tests, where
+function-scoped fixtures cannot be used.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +13,19 @@ from dataclasses import dataclass, field
 import pytest
 
 from activeobs.core.clock import VirtualClock
+from activeobs.domain.facts import Fact
+from activeobs.robot.skills import SkillResult, SkillState
+from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
-from activeobs.runtime.messages import Envelope, Payload
+from activeobs.runtime.messages import (
+    BeliefChange,
+    BridgedResult,
+    Envelope,
+    KnowledgeDelta,
+    Payload,
+    SkillRequest,
+)
 from activeobs.world.pose import Pose2D
 
 
@@ -72,17 +87,56 @@ class Harness:
             if e.sender == self.agent.name and e.topic.startswith(topic_prefix)
         ]
 
+    def envelopes(self, topic: str) -> list[Envelope]:
+        """What the agent sent on exactly `topic`, with the envelopes (to reply to requests)."""
+        return [e for e in self.sent if e.sender == self.agent.name and e.topic == topic]
+
+    def reply(self, request: Envelope, payload: Payload, sender: str = "test") -> None:
+        self.bus.reply(request, payload, sender=sender)
+        self.settle()
+
+    def goals(self) -> list[SkillRequest]:
+        """Skill goals the agent sent to the robot, oldest first."""
+        return [p for p in self.published(topics.ROBOT_GOAL) if isinstance(p, SkillRequest)]
+
+    def finish_goal(
+        self,
+        request: SkillRequest,
+        state: SkillState,
+        pose: Pose2D,
+        *,
+        reason: str = "",
+        result: SkillResult | None = None,
+    ) -> None:
+        """Play the robot: end the goal of `request` (`result` overrides the plain one)."""
+        ended = result or SkillResult(
+            request.goal_id, self.clock.now_s(), state, reason, pose, 0.0, 0.0
+        )
+        self.send(topics.ROBOT_RESULT, BridgedResult(ended, request.goal), sender="robot")
+
+
+def make_harness(agent: Agent) -> Harness:
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    h = Harness(clock, bus, agent)
+    bus.subscribe("**", h.sent.append, subscriber="recorder")
+    agent.attach(bus, clock)
+    agent.start()
+    h.settle()
+    return h
+
 
 @pytest.fixture
 def harness() -> Callable[[Agent], Harness]:
-    def make(agent: Agent) -> Harness:
-        clock = VirtualClock()
-        bus = InProcessBus(clock)
-        h = Harness(clock, bus, agent)
-        bus.subscribe("**", h.sent.append, subscriber="recorder")
-        agent.attach(bus, clock)
-        agent.start()
-        h.settle()
-        return h
+    return make_harness
 
-    return make
+
+def change(
+    kind: str, fact: Fact, t_s: float, confidence: float = 1.0, source: str = "observed"
+) -> BeliefChange:
+    """One knowledge change as the knowledge agent would publish it."""
+    return BeliefChange(kind, fact, source, t_s, confidence)
+
+
+def delta(t_s: float, *changes: BeliefChange, snapshot: bool = False) -> KnowledgeDelta:
+    return KnowledgeDelta(t_s, changes, snapshot=snapshot)

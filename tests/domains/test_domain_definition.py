@@ -82,6 +82,17 @@ def test_mistakes_in_behaviors_yaml_are_reported(
     assert str(directory) in str(caught.value)
 
 
+def test_preconditions_beyond_literals_are_reported(tmp_path: Path) -> None:
+    directory = copy_library(tmp_path)
+    edit(
+        directory / "domain.pddl",
+        ":precondition (and (robot-at ?t) (holding ?b))",
+        ":precondition (and (robot-at ?t) (or (holding ?b) (hand-empty)))",
+    )
+    with pytest.raises(DomainError, match="conjunction of literals"):
+        DomainDefinition.load(directory)
+
+
 def test_bad_pddl_is_reported(tmp_path: Path) -> None:
     directory = copy_library(tmp_path)
     edit(directory / "domain.pddl", "(:action fetch", "(:action fetch :bogus")

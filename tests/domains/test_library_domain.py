@@ -20,13 +20,14 @@ from activeobs.domains.library import (
     TravelCost,
 )
 from activeobs.planning import (
+    EngineOutcome,
     FastDownwardPlanner,
+    PddlFiles,
     PlannedAction,
     PlanResult,
     PlanStatus,
     TaskPlanner,
 )
-from activeobs.planning.engines import EngineOutcome, PddlFiles
 
 PAPER_GOALS = {"book_1": "table_4", "book_2": "table_2", "book_3": "table_3"}
 PRIOR_PLACES = {"book_1": "shelf_1", "book_2": "shelf_2", "book_3": "shelf_3"}
