@@ -157,7 +157,7 @@ def bench_observation_decision(n: int) -> list[float]:
 
 def bench_scheduler(services: FloorPlanServices) -> list[float]:
     agent = SchedulerAgent(services, safety_margin_s=5.0)
-    bus, clock = attach(agent)
+    bus, _ = attach(agent)
     step = TaskStep(
         "p1.0",
         "goto_table",
