@@ -205,7 +205,7 @@ def bench_opportunity(services: FloorPlanServices) -> list[float]:
         max_detour_s=30.0,
         limit_s=None,
     )
-    bus, clock = attach(agent)
+    bus, _ = attach(agent)
     goal = ObservationGoal(
         "s1",
         ObservationKind.SEARCH,
