@@ -6,6 +6,7 @@ in-process bus, steps virtual time until the tasks are done, and returns the tra
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from activeobs.agents.knowledge import KnowledgeAgent
@@ -162,8 +163,13 @@ def run_scenario(
     context: RunContext | None = None,
     max_time_s: float = 7200.0,
     trace_feedback: bool = True,
+    host: Callable[[list[Agent]], list[Agent]] | None = None,
 ) -> RunArtifacts:
-    """Run one scheme on one scenario. Pass a `context` to share set-up between runs."""
+    """Run one scheme on one scenario. Pass a `context` to share set-up between runs.
+
+    `host` may replace agents by stand-ins for agents hosted elsewhere
+    (`activeobs.runtime.remote`); the robot bridge stays with the simulator.
+    """
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
     context = context or RunContext.for_scenario(scenario)
@@ -175,6 +181,9 @@ def run_scenario(
     recorder = TraceRecorder(include_feedback=trace_feedback)
     bus.subscribe("**", recorder, subscriber="trace")
     agents = build_agents(scenario, chosen, context, kb, SkillServer(sim))
+    local = agents
+    if host is not None:
+        agents = host(agents)
     runtime = Runtime(
         clock=clock,
         bus=bus,
@@ -195,7 +204,7 @@ def run_scenario(
         deliveries_planned=len(scenario.tasks),
     )
     trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
-    decision = next(a for a in agents if isinstance(a, TaskDecisionAgent))
+    decision = next(a for a in local if isinstance(a, TaskDecisionAgent))
     return RunArtifacts(
         outcome,
         metrics,

@@ -93,7 +93,11 @@ class InProcessBus:
     def reply(self, request: Envelope, payload: Payload, *, sender: str) -> None:
         if not request.reply_to:
             raise ValueError(f"message on {request.topic!r} from {request.sender!r} is no request")
-        self._enqueue(request.reply_to, payload, sender, reply_to="")
+        self.reply_on(request.reply_to, payload, sender=sender)
+
+    def reply_on(self, reply_topic: str, payload: Payload, *, sender: str) -> None:
+        """Answer a request whose reply topic is known (an agent in another process)."""
+        self._enqueue(reply_topic, payload, sender, reply_to="")
 
     def _enqueue(self, topic: str, payload: Payload, sender: str, reply_to: str) -> None:
         self._seq += 1

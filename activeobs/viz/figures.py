@@ -1,33 +1,46 @@
 """The experiment's figures, remade from the result files alone.
 
-- trajectories: each scheme's path on the map (the paper's Fig. 16)
+- trajectories: each scheme's path on the map, with its scans (the paper's Fig. 16)
 - path_time: path length and time per scheme, mean and standard deviation (Figs. 17 and 21)
 - step_times: time per task step, stacked task / verify / search, one panel per scheme
   (Figs. 18-20)
-- timeline: when each behavior ran, with suspensions, one panel per scheme
+- timeline: when each behavior ran, with suspensions, failures and cancellations
+
+Each `*_figure` function builds a matplotlib Figure (no pyplot state); `make_figures` saves them
+all as PNG and SVG. Layouts use fixed margins rather than tight_layout: a layout pass draws the
+whole figure once more, and these figures have known, fixed contents.
 """
 
 from __future__ import annotations
 
-import json
-import os
+import io
+import math
 import statistics
-import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import msgspec
+import numpy as np
+import numpy.typing as npt
+from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.ticker import MultipleLocator
 
+from activeobs.core.atomic import write_bytes_atomic
 from activeobs.core.errors import ActiveObsError
+from activeobs.domain.behaviors import ObservationKind
 from activeobs.experiments.experiment import RunRecord, load_records
-from activeobs.experiments.metrics import behavior_intervals
 from activeobs.scenario import load_scenario
 from activeobs.scenario.schema import Scenario
-from activeobs.viz.map_plot import draw_map
+from activeobs.viz.map_plot import SHELF_COLOUR, START_COLOUR, TABLE_COLOUR, draw_map
+from activeobs.world.floorplan import FloorPlan
 
 SCHEME_ORDER = ("active", "reactive", "accompanying", "oracle")
 SCHEME_COLOURS = {
@@ -37,7 +50,158 @@ SCHEME_COLOURS = {
     "oracle": "#666666",
 }
 # The paper's colours for Figs. 18-20: task green, verify blue, search red.
-KIND_COLOURS = {"task": "#4daf4a", "verify": "#377eb8", "search": "#e41a1c"}
+KIND_COLOURS = {"task": "#4daf4a", "verify": "#377eb8", "search": "#e41a1c", "other": "#999999"}
+PATH_COLOUR = "#2b2b2b"
+END_COLOUR = "#111111"
+
+FORMATS = ("png", "svg")
+DPI = 130
+
+ARROW_SPACING_M = 2.0
+ARROW_LENGTH_M = 0.34
+ARROW_WIDTH_M = 0.26
+VIEW_CONE_RANGE_M = 0.9
+
+# Task lanes first, navigation next to the observations that suspend it.
+TIMELINE_LANES = ("fetch", "place", "goto_shelf", "goto_table", "verify", "search")
+
+
+# --- inputs -------------------------------------------------------------------------------------
+
+
+@dataclass
+class BehaviorSpan:
+    """One behavior of a trace, from its start to its end, with the spans it was suspended."""
+
+    behavior_id: str
+    category: str  # task | observation
+    name: str
+    args: tuple[str, ...]
+    start_s: float
+    end_s: float | None = None
+    outcome: str = "open"  # end | fail | cancel | withdraw | open (never ended)
+    suspensions: list[tuple[float, float | None]] = field(default_factory=list)
+
+    def segments(
+        self, until_s: float
+    ) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+        """(running, suspended) segments as (start, duration), open ends closed at `until_s`."""
+        stop_s = self.end_s if self.end_s is not None else until_s
+        running: list[tuple[float, float]] = []
+        suspended: list[tuple[float, float]] = []
+        cursor_s = self.start_s
+        for from_s, to_s in self.suspensions:
+            back_s = stop_s if to_s is None else min(to_s, stop_s)
+            if from_s > cursor_s:
+                running.append((cursor_s, from_s - cursor_s))
+            if back_s > from_s:
+                suspended.append((from_s, back_s - from_s))
+            cursor_s = max(cursor_s, back_s)
+        if stop_s > cursor_s:
+            running.append((cursor_s, stop_s - cursor_s))
+        return running, suspended
+
+
+@dataclass(frozen=True)
+class ScanMark:
+    """Where the robot stood for one completed scan and which observation agent asked for it."""
+
+    t_s: float
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    kind: str  # verify | search | other
+    places: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TraceView:
+    """What the figures need from a run trace."""
+
+    behaviors: tuple[BehaviorSpan, ...]
+    scans: tuple[ScanMark, ...]
+
+
+_OBSERVATION_KINDS = frozenset(k.value for k in ObservationKind)
+_END_EVENTS = frozenset({"end", "fail", "cancel", "withdraw"})
+
+
+def _scan_kind(client: str) -> str:
+    # Observation agents are named observation_exec.<kind>; anything else scanned for itself.
+    prefix, _, kind = client.rpartition(".")
+    return kind if prefix == "observation_exec" and kind in _OBSERVATION_KINDS else "other"
+
+
+def trace_view(records: Sequence[Mapping[str, Any]]) -> TraceView:
+    """Behaviors (with suspensions) and completed scans of one run, in trace order."""
+    spans: dict[str, BehaviorSpan] = {}
+    clients: dict[str, str] = {}
+    scans: list[ScanMark] = []
+    for rec in records:
+        msg = rec["msg"]
+        kind = msg.get("type")
+        if kind == "behavior_event":
+            _apply_behavior_event(spans, msg)
+        elif kind == "skill_request" and msg["goal"].get("type") == "scan":
+            clients[msg["goal_id"]] = msg["client"]
+        elif kind == "bridged_result" and msg["goal"].get("type") == "scan":
+            result = msg["result"]
+            report = result.get("scan")
+            if result["state"] != "succeeded" or report is None:
+                continue
+            pose = report["pose"]
+            scans.append(
+                ScanMark(
+                    t_s=float(report["t_s"]),
+                    x_m=float(pose["x_m"]),
+                    y_m=float(pose["y_m"]),
+                    yaw_rad=float(pose["yaw_rad"]),
+                    kind=_scan_kind(clients.get(result["goal_id"], "")),
+                    places=tuple(report["places_covered"]),
+                )
+            )
+    ordered = sorted(spans.values(), key=lambda s: s.start_s)
+    return TraceView(tuple(ordered), tuple(scans))
+
+
+def _apply_behavior_event(spans: dict[str, BehaviorSpan], msg: Mapping[str, Any]) -> None:
+    bid, event, t_s = msg["behavior_id"], msg["event"], float(msg["t_s"])
+    if event == "start":
+        spans[bid] = BehaviorSpan(bid, msg["category"], msg["name"], tuple(msg["args"]), t_s)
+        return
+    span = spans.get(bid)
+    if span is None or span.outcome != "open":
+        return
+    if event == "suspend":
+        span.suspensions.append((t_s, None))
+    elif event == "resume" and span.suspensions and span.suspensions[-1][1] is None:
+        span.suspensions[-1] = (span.suspensions[-1][0], t_s)
+    elif event in _END_EVENTS:
+        span.end_s = t_s
+        span.outcome = event
+
+
+def read_trace_view(path: Path) -> TraceView:
+    if not path.is_file():
+        raise ActiveObsError(f"{path}: trace missing; rerun the experiment")
+    try:
+        records = msgspec.json.Decoder().decode_lines(path.read_bytes())
+    except msgspec.DecodeError as exc:
+        raise ActiveObsError(f"{path}: not a run trace ({exc})") from None
+    return trace_view(records)
+
+
+def initial_book_places(scenario: Scenario) -> dict[str, str]:
+    """The books' true places when the run starts: `books[].place` with the reader events at
+    t = 0 applied in time order. As in the simulator, a move is skipped when the book is not
+    on its `from` place."""
+    places = {b.name: b.place for b in scenario.books}
+    for event in sorted(scenario.readers.events, key=lambda e: e.t_s):
+        if event.t_s > 0.0:
+            break
+        if places.get(event.book) == event.from_place:
+            places[event.book] = event.to_place
+    return places
 
 
 def _ordered(schemes: Sequence[str]) -> list[str]:
@@ -49,184 +213,458 @@ def _colour(scheme: str) -> str:
     return SCHEME_COLOURS.get(scheme, "#e7298a")
 
 
-def _save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for fmt in ("png", "svg"):
-        target = out_dir / f"{stem}.{fmt}"
-        fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=f".{fmt}", dir=out_dir)
-        os.close(fd)
-        try:
-            metadata = {"Date": None} if fmt == "svg" else {"Software": None}
-            fig.savefig(tmp, format=fmt, dpi=130, metadata=metadata)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        written.append(target)
-    return written
-
-
-def _first_runs(records: Sequence[RunRecord]) -> dict[str, RunRecord]:
+def first_runs(records: Sequence[RunRecord]) -> dict[str, RunRecord]:
+    """The lowest-seed run of each scheme: the one the per-run figures show."""
     first: dict[str, RunRecord] = {}
     for rec in sorted(records, key=lambda r: (r.metrics.scheme, r.metrics.seed)):
         first.setdefault(rec.metrics.scheme, rec)
     return first
 
 
-def trajectories(records: Sequence[RunRecord], scenario: Scenario, out_dir: Path) -> list[Path]:
-    first = _first_runs(records)
+def _new_figure(width_in: float, height_in: float) -> Figure:
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    return fig
+
+
+# --- trajectories -------------------------------------------------------------------------------
+
+
+def direction_arrows(
+    xy: npt.NDArray[np.float64], *, spacing_m: float = ARROW_SPACING_M
+) -> list[npt.NDArray[np.float64]]:
+    """Small triangles pointing along a polyline, one every `spacing_m` of path length."""
+    if len(xy) < 2:
+        return []
+    deltas = np.diff(xy, axis=0)
+    lengths = np.hypot(deltas[:, 0], deltas[:, 1])
+    cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
+    targets = np.arange(spacing_m / 2.0, cumulative[-1], spacing_m)
+    # side="right" skips zero-length segments (the robot turning on the spot).
+    index = np.clip(np.searchsorted(cumulative, targets, side="right") - 1, 0, len(lengths) - 1)
+    triangles: list[npt.NDArray[np.float64]] = []
+    for target, i in zip(targets, index, strict=True):
+        if lengths[i] <= 1e-9:
+            continue
+        unit = deltas[i] / lengths[i]
+        normal = np.array([-unit[1], unit[0]])
+        centre = xy[i] + unit * (target - cumulative[i])
+        tip = centre + unit * (0.6 * ARROW_LENGTH_M)
+        base = centre - unit * (0.4 * ARROW_LENGTH_M)
+        half = normal * (ARROW_WIDTH_M / 2.0)
+        triangles.append(np.array([tip, base + half, base - half]))
+    return triangles
+
+
+def view_sector(
+    x_m: float, y_m: float, yaw_rad: float, fov_rad: float, radius_m: float = VIEW_CONE_RANGE_M
+) -> npt.NDArray[np.float64]:
+    """A circular sector (apex, arc): the camera's field of view, drawn short as an icon."""
+    angles = yaw_rad + np.linspace(-fov_rad / 2.0, fov_rad / 2.0, 9)
+    arc = np.column_stack((x_m + radius_m * np.cos(angles), y_m + radius_m * np.sin(angles)))
+    return np.vstack(([x_m, y_m], arc))
+
+
+_SECTOR_MARKER = [tuple(v) for v in view_sector(0.0, 0.0, math.pi / 2.0, math.radians(60.0), 1.0)]
+
+
+def _draw_trajectory(
+    ax: Axes, record: RunRecord, view: TraceView, fov_rad: float, *, with_scans: bool = True
+) -> None:
+    xy = np.array([(p[1], p[2]) for p in record.trajectory], dtype=float).reshape(-1, 2)
+    if len(xy) == 0:
+        return
+    ax.plot(xy[:, 0], xy[:, 1], color=PATH_COLOUR, lw=1.4, zorder=5, solid_joinstyle="round")
+    arrows = direction_arrows(xy)
+    if arrows:
+        ax.add_collection(
+            PolyCollection(arrows, facecolors=PATH_COLOUR, edgecolors="none", zorder=6)
+        )
+    if with_scans:
+        for kind in ("verify", "search", "other"):
+            cones = [
+                view_sector(s.x_m, s.y_m, s.yaw_rad, fov_rad) for s in view.scans if s.kind == kind
+            ]
+            if cones:
+                ax.add_collection(
+                    PolyCollection(
+                        cones,
+                        facecolors=KIND_COLOURS[kind],
+                        edgecolors=KIND_COLOURS[kind],
+                        linewidths=1.0,
+                        alpha=0.55,
+                        zorder=8,
+                    )
+                )
+    ax.plot(
+        xy[-1, 0], xy[-1, 1], marker="*", ms=13, color=END_COLOUR, mec="white", mew=0.8, zorder=9
+    )
+
+
+def _trajectory_legend(scans_seen: set[str]) -> list[Any]:
+    handles: list[Any] = [
+        Patch(fc=SHELF_COLOUR, ec="black", label="shelf"),
+        Patch(fc=TABLE_COLOUR, ec="black", label="table"),
+        Line2D([], [], marker=">", ls="", color=START_COLOUR, ms=8, label="start"),
+        Line2D([], [], marker="*", ls="", color=END_COLOUR, ms=11, label="end"),
+        Line2D(
+            [],
+            [],
+            color=PATH_COLOUR,
+            marker=">",
+            ms=6,
+            markevery=[1],
+            lw=1.4,
+            label="path, heading",
+        ),
+    ]
+    for kind, label in (
+        ("verify", "scan by verify (pi_o)"),
+        ("search", "scan by search (pi_s)"),
+        ("other", "other scan"),
+    ):
+        if kind in scans_seen:
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    marker="v",
+                    ls="",
+                    ms=9,
+                    mfc=KIND_COLOURS[kind],
+                    mec="black",
+                    label=label,
+                )
+            )
+    handles.append(Line2D([], [], marker="s", ls="", mfc="#8e44ad", mec="white", label="book"))
+    return handles
+
+
+def trajectories_figure(
+    records: Sequence[RunRecord], scenario: Scenario, views: Mapping[str, TraceView]
+) -> Figure:
+    """One map panel per scheme (its lowest-seed run): the books at their true places at t = 0,
+    the path with heading arrows, start and end, and the camera's field of view at every scan."""
+    first = first_runs(records)
     schemes = _ordered(list(first))
     cols = 2 if len(schemes) > 1 else 1
     rows = (len(schemes) + cols - 1) // cols
-    fig = Figure(figsize=(7.5 * cols, 5.2 * rows))
-    FigureCanvasAgg(fig)
-    for k, scheme in enumerate(schemes):
-        ax = fig.add_subplot(rows, cols, k + 1)
+    room = scenario.world.room
+    # Axes boxes sized to the map's aspect (draw_map's limits), so no space is lost around them.
+    axes_w_in = 6.2
+    axes_h_in = axes_w_in * (room.height_m + 1.6) / (room.width_m + 1.4)
+    left_in, right_in, gap_w_in = 0.55, 0.1, 0.25
+    top_in, bottom_in, gap_h_in = 0.75, 0.95, 0.45
+    width_in = left_in + cols * axes_w_in + (cols - 1) * gap_w_in + right_in
+    height_in = top_in + rows * axes_h_in + (rows - 1) * gap_h_in + bottom_in
+    fig = _new_figure(width_in, height_in)
+    fig.subplots_adjust(
+        left=left_in / width_in,
+        right=1.0 - right_in / width_in,
+        top=1.0 - top_in / height_in,
+        bottom=bottom_in / height_in,
+        wspace=gap_w_in / axes_w_in,
+        hspace=gap_h_in / axes_h_in,
+    )
+    floorplan = FloorPlan.from_scenario(scenario)  # one map for every panel
+    book_places = initial_book_places(scenario)
+    fov_rad = math.radians(scenario.camera.fov_deg)
+    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel()
+    scans_seen: set[str] = set()
+    for ax, scheme in zip(axes, schemes, strict=False):
         rec = first[scheme]
-        draw_map(ax, scenario, trajectory=rec.trajectory, show_access_poses=False, legend=k == 0)
+        view = views.get(scheme, TraceView((), ()))
+        scans_seen |= {s.kind for s in view.scans}
+        draw_map(
+            ax,
+            scenario,
+            floorplan=floorplan,
+            book_places=book_places,
+            show_access_poses=False,
+            legend=False,
+        )
+        _draw_trajectory(ax, rec, view, fov_rad)
+        ax.xaxis.set_major_locator(MultipleLocator(4.0))
+        ax.yaxis.set_major_locator(MultipleLocator(2.0))
         m = rec.metrics
+        observed = " + ".join(f"{n} {k}" for k, n in sorted(m.observations.items()))
         ax.set_title(
-            f"{scheme}: {m.path_length_m:.1f} m, {m.total_time_s:.0f} s (seed {m.seed})",
+            f"{scheme}: path {m.path_length_m:.1f} m, time {m.total_time_s:.0f} s"
+            + (f"; {observed}" if observed else "; no observation"),
             color=_colour(scheme),
             fontweight="bold",
+            fontsize=10,
         )
-    fig.suptitle("Robot trajectories (one run per scheme)")
-    fig.tight_layout()
-    return _save(fig, out_dir, "trajectories")
+        ax.label_outer()
+    for ax in axes[len(schemes) :]:
+        ax.set_visible(False)
+    seeds = sorted({first[s].metrics.seed for s in schemes})
+    fig.suptitle(
+        f"Robot trajectories (seed {', '.join(map(str, seeds))}); books at their true places "
+        "at the start",
+        fontsize=11.5,
+        y=1.0 - 0.12 / height_in,
+        va="top",
+    )
+    fig.legend(
+        handles=_trajectory_legend(scans_seen),
+        loc="lower center",
+        ncol=9,
+        fontsize=8.5,
+        frameon=False,
+        bbox_to_anchor=(0.5, 0.0),
+    )
+    return fig
 
 
-def path_time(records: Sequence[RunRecord], out_dir: Path) -> list[Path]:
+# --- path and time ------------------------------------------------------------------------------
+
+
+def path_time_figure(records: Sequence[RunRecord]) -> Figure:
+    """Mean path length and time per scheme with one-sd error bars, and the ratio to the oracle."""
     by: dict[str, list[RunRecord]] = {}
     for rec in records:
         by.setdefault(rec.metrics.scheme, []).append(rec)
     schemes = _ordered(list(by))
-    fig = Figure(figsize=(10, 4.2))
-    FigureCanvasAgg(fig)
+    counts = sorted({len(by[s]) for s in schemes})
+    runs_text = f"{counts[0]} runs" if len(counts) == 1 else f"{counts[0]}-{counts[-1]} runs"
+    fig = _new_figure(10.0, 4.2)
+    fig.subplots_adjust(left=0.075, right=0.99, top=0.88, bottom=0.1, wspace=0.22)
     for k, (what, unit, attr) in enumerate(
         (("Path length", "m", "path_length_m"), ("Time", "s", "total_time_s"))
     ):
         ax = fig.add_subplot(1, 2, k + 1)
-        means, sds = [], []
+        means: list[float] = []
+        sds: list[float] = []
         for scheme in schemes:
             values = [float(getattr(r.metrics, attr)) for r in by[scheme]]
             means.append(statistics.fmean(values))
             sds.append(statistics.stdev(values) if len(values) > 1 else 0.0)
-        bars = ax.bar(schemes, means, yerr=sds, capsize=6, color=[_colour(s) for s in schemes])
-        for bar, mean in zip(bars, means, strict=True):
+        oracle = means[schemes.index("oracle")] if "oracle" in schemes else None
+        bars = ax.bar(
+            schemes, means, yerr=sds, capsize=6, color=[_colour(s) for s in schemes], width=0.65
+        )
+        for bar, mean, sd in zip(bars, means, sds, strict=True):
+            text = f"{mean:.1f}"
+            if oracle:
+                text += f"\n×{mean / oracle:.2f} oracle"
             ax.annotate(
-                f"{mean:.1f}",
-                (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                text,
+                (bar.get_x() + bar.get_width() / 2, mean + sd),
                 ha="center",
                 va="bottom",
                 xytext=(0, 3),
                 textcoords="offset points",
+                fontsize=8.5,
             )
+        ax.set_ylim(0, max(m + s for m, s in zip(means, sds, strict=True)) * 1.22)
         ax.set_ylabel(f"{what} ({unit})")
-        ax.set_title(f"{what}, mean ± sd over {len(by[schemes[0]])} runs")
+        ax.set_title(f"{what}, mean ± sd", fontsize=10.5)
         ax.spines[["top", "right"]].set_visible(False)
-    fig.tight_layout()
-    return _save(fig, out_dir, "path_time")
+    fig.suptitle(f"Path length and time per scheme ({runs_text} each)", fontsize=11)
+    return fig
 
 
-def step_times(records: Sequence[RunRecord], out_dir: Path) -> list[Path]:
-    first = _first_runs(records)
+# --- time per task step -------------------------------------------------------------------------
+
+
+def step_times_figure(records: Sequence[RunRecord]) -> Figure:
+    """Time per task step of each scheme's lowest-seed run, stacked verify / search / task."""
+    first = first_runs(records)
     schemes = _ordered(list(first))
-    fig = Figure(figsize=(11, 3.3 * len(schemes)))
-    FigureCanvasAgg(fig)
+    panel_in = 3.0
+    fig = _new_figure(11.0, panel_in * len(schemes) + 0.7)
+    height_in = fig.get_figheight()
+    fig.subplots_adjust(
+        left=0.07, right=0.99, top=1.0 - 0.65 / height_in, bottom=1.05 / height_in, hspace=0.85
+    )
     top = max(
         (s.task_s + s.verify_s + s.search_s for r in first.values() for s in r.metrics.steps),
         default=1.0,
     )
-    for k, scheme in enumerate(schemes):
-        ax: Axes = fig.add_subplot(len(schemes), 1, k + 1)
-        steps = first[scheme].metrics.steps
-        x = list(range(len(steps)))
-        task = [s.task_s for s in steps]
-        verify = [s.verify_s for s in steps]
-        search = [s.search_s for s in steps]
-        # Bottom to top in the order they ran: observations before or during the task behavior.
-        ax.bar(x, verify, color=KIND_COLOURS["verify"], label="verify")
-        ax.bar(x, search, bottom=verify, color=KIND_COLOURS["search"], label="search")
-        ax.bar(
-            x,
-            task,
-            bottom=[v + s for v, s in zip(verify, search, strict=True)],
-            color=KIND_COLOURS["task"],
-            label="task behavior",
-        )
-        ax.set_xticks(x, [s.label for s in steps], rotation=30, ha="right", fontsize=8)
-        ax.set_ylim(0, top * 1.1)
-        ax.set_ylabel("time (s)")
+    axes = fig.subplots(len(schemes), 1, sharey=True, squeeze=False)[:, 0]
+    for ax, scheme in zip(axes, schemes, strict=True):
         m = first[scheme].metrics
+        x = np.arange(len(m.steps))
+        verify = np.array([s.verify_s for s in m.steps])
+        search = np.array([s.search_s for s in m.steps])
+        task = np.array([s.task_s for s in m.steps])
+        # Bottom to top in the order they ran: observations before or during the task behavior.
+        ax.bar(x, verify, color=KIND_COLOURS["verify"], width=0.75)
+        ax.bar(x, search, bottom=verify, color=KIND_COLOURS["search"], width=0.75)
+        ax.bar(x, task, bottom=verify + search, color=KIND_COLOURS["task"], width=0.75)
+        ax.set_xticks(x, [s.label for s in m.steps], rotation=28, ha="right", fontsize=7.5)
+        ax.set_xlim(-0.6, max(len(m.steps), 1) - 0.4)
+        ax.set_ylim(0, top * 1.08)
+        ax.set_ylabel("time (s)")
         ax.set_title(
-            f"{scheme}: time per task step (total {m.total_time_s:.0f} s)",
+            f"{scheme}: total {m.total_time_s:.0f} s = task {m.task_time_s:.0f} + verify "
+            f"{m.verify_time_s:.0f} + search {m.search_time_s:.0f} (seed {m.seed})",
             color=_colour(scheme),
             fontweight="bold",
+            fontsize=10,
         )
         ax.spines[["top", "right"]].set_visible(False)
-        if k == 0:
-            ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    return _save(fig, out_dir, "step_times")
-
-
-def _trace_records(path: Path) -> list[dict[str, Any]]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
-def timeline(records: Sequence[RunRecord], trace_dir: Path, out_dir: Path) -> list[Path]:
-    first = _first_runs(records)
-    schemes = _ordered(list(first))
-    lanes = ["goto_shelf", "goto_table", "fetch", "place", "verify", "search"]
-    fig = Figure(figsize=(12, 2.3 * len(schemes) + 0.6))
-    FigureCanvasAgg(fig)
-    end = max(r.metrics.total_time_s for r in first.values())
-    for k, scheme in enumerate(schemes):
-        ax = fig.add_subplot(len(schemes), 1, k + 1)
-        m = first[scheme].metrics
-        trace_path = trace_dir / f"{scheme}-{m.seed}.jsonl"
-        if not trace_path.is_file():
-            raise ActiveObsError(f"{trace_path}: trace missing; rerun the experiment")
-        trace = _trace_records(trace_path)
-        for interval in behavior_intervals(trace):
-            lane = lanes.index(interval.name) if interval.name in lanes else len(lanes) - 1
-            stop = interval.end_s if interval.end_s is not None else m.total_time_s
-            kind = "task" if interval.category == "task" else interval.name
-            ax.broken_barh(
-                [(interval.start_s, stop - interval.start_s)],
-                (lane - 0.4, 0.8),
-                facecolors=KIND_COLOURS.get(kind, "#999999"),
-                edgecolors="black" if interval.failed else "none",
-                hatch="xx" if interval.failed else None,
-                linewidth=0.8,
-            )
-        ax.set_yticks(range(len(lanes)), lanes, fontsize=8)
-        ax.set_xlim(0, end * 1.02)
-        ax.invert_yaxis()
-        ax.set_title(
-            f"{scheme}: behaviors over time", color=_colour(scheme), fontweight="bold", fontsize=10
-        )
-        ax.grid(axis="x", alpha=0.3)
-        if k == len(schemes) - 1:
-            ax.set_xlabel("virtual time (s)")
+        ax.grid(axis="y", alpha=0.3)
+        ax.set_axisbelow(True)
     fig.legend(
         handles=[
             Patch(color=KIND_COLOURS["task"], label="task behavior"),
-            Patch(color=KIND_COLOURS["verify"], label="verify"),
-            Patch(color=KIND_COLOURS["search"], label="search"),
-            Patch(facecolor="white", edgecolor="black", hatch="xx", label="failed"),
+            Patch(color=KIND_COLOURS["verify"], label="verify (pi_o)"),
+            Patch(color=KIND_COLOURS["search"], label="search (pi_s)"),
         ],
-        loc="upper right",
-        ncol=4,
-        fontsize=8,
+        loc="upper center",
+        ncol=3,
+        fontsize=9,
+        frameon=False,
+        bbox_to_anchor=(0.5, 1.0),
+        title="Time per task step; an observation counts for the step it served",
+        title_fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
-    return _save(fig, out_dir, "timeline")
+    return fig
 
 
-def make_figures(out_dir: Path) -> list[Path]:
-    """Remake every figure from an experiment folder."""
+# --- behavior timeline --------------------------------------------------------------------------
+
+
+@dataclass
+class _Bars:
+    """Segments of one lane drawn alike: one collection per group keeps the artist count low."""
+
+    running: list[tuple[float, float]] = field(default_factory=list)
+    suspended: list[tuple[float, float]] = field(default_factory=list)
+    failed: list[tuple[float, float]] = field(default_factory=list)
+    cancelled: list[tuple[float, float]] = field(default_factory=list)
+
+
+def _lane_bars(view: TraceView, until_s: float) -> dict[str, _Bars]:
+    lanes: dict[str, _Bars] = {}
+    for span in view.behaviors:
+        lane = span.name if span.name in TIMELINE_LANES else "search"
+        bars = lanes.setdefault(lane, _Bars())
+        running, suspended = span.segments(until_s)
+        if span.outcome == "fail":
+            bars.failed.extend(running)
+        elif span.outcome in ("cancel", "withdraw"):
+            bars.cancelled.extend(running)
+        else:
+            bars.running.extend(running)
+        bars.suspended.extend(suspended)
+    return lanes
+
+
+def _draw_lanes(ax: Axes, view: TraceView, until_s: float) -> tuple[int, int, int]:
+    """Returns the numbers of suspensions, failures and cancellations drawn."""
+    height = 0.74
+    ends: list[tuple[float, int]] = []
+    for lane, bars in _lane_bars(view, until_s).items():
+        row = TIMELINE_LANES.index(lane)
+        colour = KIND_COLOURS["task"] if row < 4 else KIND_COLOURS[lane]
+        y = (row - height / 2, height)
+        if bars.running:
+            ax.broken_barh(bars.running, y, facecolors=colour, edgecolors="none")
+        if bars.suspended:
+            ax.broken_barh(
+                bars.suspended,
+                y,
+                facecolors="white",
+                edgecolors=colour,
+                hatch="////",
+                linewidth=0.8,
+            )
+        if bars.failed:
+            ax.broken_barh(
+                bars.failed, y, facecolors=colour, edgecolors="black", hatch="xx", linewidth=0.8
+            )
+        if bars.cancelled:
+            ax.broken_barh(
+                bars.cancelled, y, facecolors=colour, edgecolors="black", alpha=0.55, linewidth=0.8
+            )
+            ends.extend((start + width, row) for start, width in bars.cancelled)
+    if ends:
+        ax.plot([t for t, _ in ends], [r for _, r in ends], ls="", marker="X", ms=8, color="black")
+    suspensions = sum(len(s.suspensions) for s in view.behaviors)
+    failures = sum(1 for s in view.behaviors if s.outcome == "fail")
+    cancels = sum(1 for s in view.behaviors if s.outcome in ("cancel", "withdraw"))
+    return suspensions, failures, cancels
+
+
+def timeline_figure(records: Sequence[RunRecord], views: Mapping[str, TraceView]) -> Figure:
+    """A Gantt chart per scheme (its lowest-seed run): a hatched segment is a task behavior
+    suspended while an observation has the robot."""
+    first = first_runs(records)
+    schemes = _ordered(list(first))
+    panel_in = 2.15
+    fig = _new_figure(12.0, panel_in * len(schemes) + 1.1)
+    height_in = fig.get_figheight()
+    fig.subplots_adjust(
+        left=0.085, right=0.985, top=1.0 - 0.75 / height_in, bottom=0.5 / height_in, hspace=0.42
+    )
+    end_s = max(r.metrics.total_time_s for r in first.values())
+    axes = fig.subplots(len(schemes), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, scheme in zip(axes, schemes, strict=True):
+        m = first[scheme].metrics
+        view = views.get(scheme, TraceView((), ()))
+        suspensions, failures, cancels = _draw_lanes(ax, view, m.total_time_s)
+        ax.axhline(3.5, color="#bbbbbb", lw=0.8)  # task lanes above, observations below
+        ax.axvline(m.total_time_s, color=_colour(scheme), lw=1.2, ls="--")
+        ax.set_yticks(range(len(TIMELINE_LANES)), TIMELINE_LANES, fontsize=8)
+        ax.set_ylim(len(TIMELINE_LANES) - 0.45, -0.55)
+        ax.xaxis.set_major_locator(MultipleLocator(50.0))
+        ax.grid(axis="x", alpha=0.3)
+        ax.set_axisbelow(True)
+        ax.set_title(
+            f"{scheme}: done at {m.total_time_s:.0f} s; {suspensions} suspension(s), "
+            f"{failures} failed, {cancels} cancelled (seed {m.seed})",
+            color=_colour(scheme),
+            fontweight="bold",
+            fontsize=9.5,
+            loc="left",
+        )
+    axes[0].set_xlim(0, end_s * 1.02)
+    axes[-1].set_xlabel("virtual time (s)")
+    fig.legend(
+        handles=[
+            Patch(color=KIND_COLOURS["task"], label="task behavior"),
+            Patch(fc="white", ec=KIND_COLOURS["task"], hatch="////", label="suspended"),
+            Patch(color=KIND_COLOURS["verify"], label="verify (pi_o)"),
+            Patch(color=KIND_COLOURS["search"], label="search (pi_s)"),
+            Patch(fc=KIND_COLOURS["task"], ec="black", hatch="xx", label="failed"),
+            Line2D([], [], marker="X", ls="", color="black", ms=8, label="cancelled"),
+            Line2D([], [], color="#555555", ls="--", label="run done"),
+        ],
+        loc="upper center",
+        ncol=7,
+        fontsize=8.5,
+        frameon=False,
+        bbox_to_anchor=(0.5, 1.0 - 0.05 / height_in),
+        title="Behaviors over time",
+        title_fontsize=10,
+    )
+    return fig
+
+
+# --- saving -------------------------------------------------------------------------------------
+
+
+def save_figure(
+    fig: Figure, out_dir: Path, stem: str, formats: Sequence[str] = FORMATS
+) -> list[Path]:
+    """Write `fig` as <stem>.<format> for each format, each file atomically."""
+    written: list[Path] = []
+    # Fixed SVG ids (same results, same bytes) and text kept as text (smaller, faster SVG).
+    with rc_context({"svg.hashsalt": "activeobs", "svg.fonttype": "none"}):
+        for fmt in formats:
+            buffer = io.BytesIO()
+            # No dates or software versions in the files: same results, same bytes.
+            metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
+            written.append(write_bytes_atomic(out_dir / f"{stem}.{fmt}", buffer.getvalue()))
+    return written
+
+
+def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Remake every figure of an experiment folder into `out_dir/figures/`."""
     records = load_records(out_dir)
     if not records:
         raise ActiveObsError(f"{out_dir}: no finished runs to plot")
@@ -234,10 +672,18 @@ def make_figures(out_dir: Path) -> list[Path]:
     if not scenario_file.is_file():
         raise ActiveObsError(f"{scenario_file}: missing; it is written by the experiment")
     scenario = load_scenario(scenario_file)
+    first = first_runs(records)
+    views = {
+        scheme: read_trace_view(out_dir / "traces" / f"{scheme}-{rec.metrics.seed}.jsonl")
+        for scheme, rec in first.items()
+    }
     figures_dir = out_dir / "figures"
-    written = []
-    written += trajectories(records, scenario, figures_dir)
-    written += path_time(records, figures_dir)
-    written += step_times(records, figures_dir)
-    written += timeline(records, out_dir / "traces", figures_dir)
+    written: list[Path] = []
+    for stem, fig in (
+        ("trajectories", trajectories_figure(records, scenario, views)),
+        ("path_time", path_time_figure(records)),
+        ("step_times", step_times_figure(records)),
+        ("timeline", timeline_figure(records, views)),
+    ):
+        written += save_figure(fig, figures_dir, stem, formats)
     return written

@@ -1,0 +1,284 @@
+"""Agents in other processes, in lockstep with the runtime.
+
+The runtime's in-process bus stays the single sequencer of messages: a `RemoteAgent` stands in
+for an agent that lives elsewhere, and an `AgentHost` runs that agent in its own process. Every
+delivery, tick and idle call is one request to the host; the host runs the agent's handler and
+answers with what the agent published meanwhile, which the runtime then queues exactly where the
+agent would have queued it in-process. So a distributed run delivers the same messages in the
+same order at the same virtual times as an in-process run of the same seed: the same trace.
+
+The channel between the two is pluggable (`HostChannel`): in-process (tests), or a transport
+such as Zenoh. Requests and replies are versioned msgspec values, encoded for every call.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import msgspec
+
+from activeobs.core.clock import VirtualClock
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.bus import Handler, InProcessBus, topic_matches
+from activeobs.runtime.messages import SCHEMA_VERSION, Envelope, MessageError, Payload
+
+# --- the protocol -----------------------------------------------------------------------------
+
+
+class HostRequest(msgspec.Struct, frozen=True):
+    """From the runtime to a host. `call_id` increases by one per call, so that a host that was
+    restarted can tell a repeated call from a new one."""
+
+    call_id: int
+    kind: str  # start | deliver | reply | tick | idle | stop
+    t_s: float
+    envelope: Envelope | None = None
+    subscription: int = -1  # deliver: which of the agent's subscriptions matched
+    reply_key: int = -1  # reply: which of the agent's requests this answers
+    schema_version: int = SCHEMA_VERSION
+
+
+class OutItem(msgspec.Struct, frozen=True):
+    """Something the agent did on its bus while handling a call."""
+
+    kind: str  # publish | request | reply
+    topic: str
+    payload: Payload
+    reply_key: int = -1  # request: the host's key for the reply handler
+
+
+class HostReply(msgspec.Struct, frozen=True):
+    call_id: int
+    agent: str
+    subscriptions: tuple[str, ...] = ()  # start: the agent's subscription patterns, in order
+    outbox: tuple[OutItem, ...] = ()
+    error: str = ""  # the agent raised: what, and on which call
+    schema_version: int = SCHEMA_VERSION
+
+
+_REQUEST_DECODER = msgspec.msgpack.Decoder(HostRequest)
+_REPLY_DECODER = msgspec.msgpack.Decoder(HostReply)
+_ENCODER = msgspec.msgpack.Encoder()
+
+
+def encode_request(request: HostRequest) -> bytes:
+    return _ENCODER.encode(request)
+
+
+def decode_request(data: bytes) -> HostRequest:
+    try:
+        request = _REQUEST_DECODER.decode(data)
+    except msgspec.DecodeError as exc:
+        raise MessageError(f"undecodable host request: {exc}") from None
+    if request.schema_version != SCHEMA_VERSION:
+        raise MessageError(f"host request has schema version {request.schema_version}")
+    return request
+
+
+def encode_reply(reply: HostReply) -> bytes:
+    return _ENCODER.encode(reply)
+
+
+def decode_reply(data: bytes) -> HostReply:
+    try:
+        reply = _REPLY_DECODER.decode(data)
+    except msgspec.DecodeError as exc:
+        raise MessageError(f"undecodable host reply: {exc}") from None
+    if reply.schema_version != SCHEMA_VERSION:
+        raise MessageError(f"reply from {reply.agent} has schema version {reply.schema_version}")
+    return reply
+
+
+class RemoteAgentError(RuntimeError):
+    """An agent raised in its own process; the run stops, naming it."""
+
+
+# --- the host side ----------------------------------------------------------------------------
+
+
+class _CapturingBus:
+    """The bus an agent sees inside its host: publishing is recorded for the reply."""
+
+    def __init__(self) -> None:
+        self.patterns: list[str] = []
+        self.handlers: list[Handler] = []
+        self.outbox: list[OutItem] = []
+        self.reply_handlers: dict[int, Handler] = {}
+        self._keys = 0
+
+    def publish(self, topic: str, payload: Payload, *, sender: str) -> None:
+        self.outbox.append(OutItem("publish", topic, payload))
+
+    def subscribe(self, pattern: str, handler: Handler, *, subscriber: str) -> None:
+        self.patterns.append(pattern)
+        self.handlers.append(handler)
+
+    def request(self, topic: str, payload: Payload, *, sender: str, on_reply: Handler) -> None:
+        self._keys += 1
+        self.reply_handlers[self._keys] = on_reply
+        self.outbox.append(OutItem("request", topic, payload, self._keys))
+
+    def reply(self, request: Envelope, payload: Payload, *, sender: str) -> None:
+        if not request.reply_to:
+            raise ValueError(f"message on {request.topic!r} from {request.sender!r} is no request")
+        self.outbox.append(OutItem("reply", request.reply_to, payload))
+
+
+class AgentHost:
+    """Runs one agent for a remote runtime. `handle` is called once per request, in order."""
+
+    def __init__(self, agent: Agent) -> None:
+        self.agent = agent
+        self._clock = VirtualClock()
+        self._bus = _CapturingBus()
+        agent.attach(self._bus, self._clock)
+        self._last: tuple[int, bytes] | None = None
+
+    def handle_bytes(self, data: bytes) -> bytes:
+        request = decode_request(data)
+        if self._last is not None and self._last[0] == request.call_id:
+            return self._last[1]  # the runtime repeated a call whose reply it did not get
+        reply = encode_reply(self.handle(request))
+        self._last = (request.call_id, reply)
+        return reply
+
+    def handle(self, request: HostRequest) -> HostReply:
+        if request.t_s > self._clock.now_s():
+            self._clock.advance_to(request.t_s)
+        bus = self._bus
+        bus.outbox = []
+        try:
+            self._dispatch(request)
+        except Exception as exc:
+            what = request.envelope.topic if request.envelope is not None else request.kind
+            return HostReply(
+                request.call_id, self.agent.name, error=f"{type(exc).__name__}: {exc} ({what})"
+            )
+        subscriptions = tuple(bus.patterns) if request.kind == "start" else ()
+        return HostReply(request.call_id, self.agent.name, subscriptions, tuple(bus.outbox))
+
+    def _dispatch(self, request: HostRequest) -> None:
+        kind = request.kind
+        if kind == "start":
+            self.agent.start()
+        elif kind == "deliver":
+            assert request.envelope is not None
+            self._bus.handlers[request.subscription](request.envelope)
+        elif kind == "reply":
+            assert request.envelope is not None
+            self._bus.reply_handlers.pop(request.reply_key)(request.envelope)
+        elif kind == "tick":
+            self.agent.tick(request.t_s)
+        elif kind == "idle":
+            self.agent.idle(request.t_s)
+        elif kind == "stop":
+            self.agent.stop()
+        else:
+            raise ValueError(f"unknown host request kind {kind!r}")
+
+
+# --- the runtime side -------------------------------------------------------------------------
+
+
+class HostChannel(Protocol):
+    def call(self, data: bytes) -> bytes:
+        """Send an encoded HostRequest, return the encoded HostReply."""
+        ...
+
+
+class LocalChannel:
+    """A host in this process, still through encoding: for tests and for single-host runs."""
+
+    def __init__(self, host: AgentHost) -> None:
+        self._host = host
+
+    def call(self, data: bytes) -> bytes:
+        return self._host.handle_bytes(data)
+
+
+class RemoteAgent(Agent):
+    """Stands in, inside the runtime, for an agent that runs in an `AgentHost`."""
+
+    def __init__(self, name: str, channel: HostChannel) -> None:
+        super().__init__(name)
+        self._channel = channel
+        self._calls = 0
+        self.calls_made = 0
+
+    def _call(self, kind: str, **fields: object) -> HostReply:
+        self._calls += 1
+        self.calls_made += 1
+        request = HostRequest(self._calls, kind, self.now_s(), **fields)  # type: ignore[arg-type]
+        reply = decode_reply(self._channel.call(encode_request(request)))
+        if reply.call_id != request.call_id:
+            raise RemoteAgentError(
+                f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
+            )
+        if reply.error:
+            raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
+        return reply
+
+    def _apply(self, reply: HostReply) -> None:
+        bus = self.bus
+        for item in reply.outbox:
+            if item.kind == "publish":
+                bus.publish(item.topic, item.payload, sender=self.name)
+            elif item.kind == "request":
+                bus.request(
+                    item.topic,
+                    item.payload,
+                    sender=self.name,
+                    on_reply=self._reply_to(item.reply_key),
+                )
+            elif item.kind == "reply":
+                if not isinstance(bus, InProcessBus):
+                    raise TypeError("remote agents need the sequencing in-process bus")
+                bus.reply_on(item.topic, item.payload, sender=self.name)
+            else:
+                raise RemoteAgentError(f"agent {self.name!r} sent unknown item {item.kind!r}")
+
+    def _reply_to(self, key: int) -> Handler:
+        def forward(envelope: Envelope) -> None:
+            self._apply(self._call("reply", envelope=envelope, reply_key=key))
+
+        return forward
+
+    def _deliver_to(self, index: int) -> Handler:
+        def forward(envelope: Envelope) -> None:
+            self._apply(self._call("deliver", envelope=envelope, subscription=index))
+
+        return forward
+
+    def start(self) -> None:
+        reply = self._call("start")
+        for index, pattern in enumerate(reply.subscriptions):
+            self.subscribe(pattern, self._deliver_to(index))
+        self._apply(reply)
+
+    def tick(self, now_s: float) -> None:
+        self._apply(self._call("tick"))
+
+    def idle(self, now_s: float) -> None:
+        self._apply(self._call("idle"))
+
+    def stop(self) -> None:
+        self._apply(self._call("stop"))
+
+
+def hosted(agents: list[Agent], keep_local: Callable[[Agent], bool]) -> list[Agent]:
+    """Replace every agent but those kept local with a RemoteAgent on an in-process host."""
+    return [a if keep_local(a) else RemoteAgent(a.name, LocalChannel(AgentHost(a))) for a in agents]
+
+
+__all__ = [
+    "AgentHost",
+    "HostChannel",
+    "HostReply",
+    "HostRequest",
+    "LocalChannel",
+    "RemoteAgent",
+    "RemoteAgentError",
+    "hosted",
+    "topic_matches",
+]
