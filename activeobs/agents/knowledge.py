@@ -43,6 +43,10 @@ class KnowledgeAgent(Agent):
     def kb(self) -> KnowledgeBase:
         return self._kb
 
+    @property
+    def threshold(self) -> float:
+        return self._threshold
+
     def on_start(self) -> None:
         self.on_payload(topics.KNOWLEDGE_UPDATE, KnowledgeUpdate, self._on_update)
         self.publish(topics.KNOWLEDGE_DELTA, self._snapshot())

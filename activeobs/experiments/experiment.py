@@ -8,7 +8,8 @@ Layout of an output folder:
     figures/                       made by `activeobs.viz.figures`
 
 A finished run is never redone: rerunning with the same folder skips it, so an interrupted
-experiment resumes where it stopped.
+experiment resumes where it stopped. A folder holds one scenario: reusing it for another is an
+error rather than a silent mix of results.
 """
 
 from __future__ import annotations
@@ -17,11 +18,13 @@ import csv
 import io
 import json
 import math
+import multiprocessing
 import statistics
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgspec
 
@@ -29,9 +32,12 @@ from activeobs import __version__
 from activeobs.core.atomic import write_bytes_atomic, write_text_atomic
 from activeobs.core.errors import ActiveObsError
 from activeobs.experiments.metrics import RunMetrics
-from activeobs.experiments.run import RunContext
 from activeobs.scenario import dump_scenario
 from activeobs.scenario.schema import Scenario
+
+if TYPE_CHECKING:
+    # Imported lazily below: the run machinery (agents, planner) is not needed to read results.
+    from activeobs.experiments.run import RunContext
 
 
 class RunRecord(msgspec.Struct, frozen=True):
@@ -52,6 +58,10 @@ class RunKey:
         return f"{self.scheme}-{self.seed}"
 
 
+ProgressCallback = Callable[[RunKey, bool], None]
+"""Called once per run of the experiment, with `True` when the run was already on disk."""
+
+
 def scenario_is_random(scenario: Scenario) -> bool:
     """Whether seeds change anything: sensor noise, stochastic readers or timing jitter."""
     return (
@@ -62,33 +72,48 @@ def scenario_is_random(scenario: Scenario) -> bool:
     )
 
 
-def _run_one(scenario_json: bytes, scheme: str, seed: int, out_dir: str) -> RunMetrics:
-    """Runs in a worker process: everything it needs arrives as plain data."""
+def run_path(out_dir: Path, key: RunKey) -> Path:
+    return out_dir / "runs" / f"{key.stem}.json"
+
+
+def trace_path(out_dir: Path, key: RunKey) -> Path:
+    return out_dir / "traces" / f"{key.stem}.jsonl"
+
+
+def _run_and_save(scenario: Scenario, context: RunContext, key: RunKey, out_dir: Path) -> None:
     from activeobs.experiments.run import run_scenario
 
-    scenario = Scenario.model_validate_json(scenario_json)
-    artifacts = run_scenario(scenario, scheme, seed=seed, context=_context(scenario_json))
-    key = RunKey(scheme, seed)
-    out = Path(out_dir)
-    write_bytes_atomic(out / "traces" / f"{key.stem}.jsonl", artifacts.trace)
+    artifacts = run_scenario(scenario, key.scheme, seed=key.seed, context=context)
+    write_bytes_atomic(trace_path(out_dir, key), artifacts.trace)
     record = RunRecord(artifacts.metrics, artifacts.trajectory, __version__)
     # The run file is written last: its presence means the run is complete.
-    write_bytes_atomic(out / "runs" / f"{key.stem}.json", msgspec.json.encode(record))
-    return artifacts.metrics
+    write_bytes_atomic(run_path(out_dir, key), msgspec.json.encode(record))
 
 
-_CONTEXTS: dict[bytes, RunContext] = {}
+@dataclass(frozen=True)
+class _Worker:
+    scenario: Scenario
+    context: RunContext
 
 
-def _context(scenario_json: bytes) -> RunContext:
-    """Viewpoints, the domain and the plan memo serve every run of a scenario: build them
-    once per worker process."""
-    cached = _CONTEXTS.get(scenario_json)
-    if cached is None:
-        cached = RunContext.for_scenario(Scenario.model_validate_json(scenario_json))
-        _CONTEXTS.clear()
-        _CONTEXTS[scenario_json] = cached
-    return cached
+# The state of a pool worker process, set once by its initializer; never used by the parent.
+_worker: _Worker | None = None
+
+
+def _init_worker(scenario_json: bytes) -> None:
+    """Build the scenario's RunContext (viewpoints, domain, plan memo) once per worker, before
+    its first run, so every later run of the worker reuses it."""
+    from activeobs.experiments.run import RunContext
+
+    global _worker
+    scenario = Scenario.model_validate_json(scenario_json)
+    _worker = _Worker(scenario, RunContext.for_scenario(scenario))
+
+
+def _run_in_worker(scheme: str, seed: int, out_dir: str) -> None:
+    if _worker is None:
+        raise RuntimeError("_run_in_worker outside a pool initialised by _init_worker")
+    _run_and_save(_worker.scenario, _worker.context, RunKey(scheme, seed), Path(out_dir))
 
 
 def load_record(path: Path) -> RunRecord:
@@ -99,6 +124,9 @@ def load_record(path: Path) -> RunRecord:
 
 
 def load_records(out_dir: Path) -> list[RunRecord]:
+    """Every finished run of an experiment folder, in file name order."""
+    if not out_dir.is_dir():
+        raise ActiveObsError(f"{out_dir}: no such folder")
     runs = out_dir / "runs"
     if not runs.is_dir():
         raise ActiveObsError(f"{out_dir}: no runs/ folder; is this an experiment folder?")
@@ -112,43 +140,112 @@ def run_experiment(
     runs: int,
     out_dir: Path,
     jobs: int = 1,
-    progress: Callable[[RunKey, bool], None] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> list[RunRecord]:
-    """Run every scheme `runs` times with seeds scenario.seed, scenario.seed + 1, ..."""
+    """Run every scheme `runs` times with seeds scenario.seed, scenario.seed + 1, ...
+
+    Runs already in `out_dir` are skipped. With `jobs` > 1 the runs go to that many worker
+    processes; the files are the same bytes either way. Returns the records in scheme, seed order.
+    """
+    if runs < 1:
+        raise ValueError(f"runs must be at least 1, got {runs}")
     out_dir.mkdir(parents=True, exist_ok=True)
-    scenario_json = scenario.model_dump_json(by_alias=True)
-    _write_provenance(scenario, out_dir)
+    _claim_folder(scenario, out_dir)
+    _remove_partial_files(out_dir)
     keys = [RunKey(s, scenario.seed + i) for s in schemes for i in range(runs)]
-    todo = [k for k in keys if not (out_dir / "runs" / f"{k.stem}.json").is_file()]
-    for key in keys:
-        if key not in todo and progress is not None:
-            progress(key, True)
-    payload = scenario_json.encode()
+    todo = [k for k in keys if not run_path(out_dir, k).is_file()]
+    if progress is not None:
+        for key in keys:
+            if key not in todo:
+                progress(key, True)
     if jobs <= 1 or len(todo) <= 1:
-        for key in todo:
-            _run_one(payload, key.scheme, key.seed, str(out_dir))
-            if progress is not None:
-                progress(key, False)
+        _run_serially(scenario, todo, out_dir, progress)
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {
-                key: pool.submit(_run_one, payload, key.scheme, key.seed, str(out_dir))
-                for key in todo
-            }
-            for key, future in futures.items():
-                future.result()
-                if progress is not None:
-                    progress(key, False)
-    records = [load_record(out_dir / "runs" / f"{k.stem}.json") for k in keys]
+        _run_in_pool(scenario, todo, out_dir, min(jobs, len(todo)), progress)
+    records = [load_record(run_path(out_dir, k)) for k in keys]
     write_text_atomic(out_dir / "summary.csv", summary_csv(records))
     return records
 
 
-def _write_provenance(scenario: Scenario, out_dir: Path) -> None:
-    write_text_atomic(out_dir / "scenario.yaml", dump_scenario(scenario))
-    write_text_atomic(
-        out_dir / "version.json", json.dumps({"activeobs": __version__}, indent=2) + "\n"
+def _run_serially(
+    scenario: Scenario, todo: Sequence[RunKey], out_dir: Path, progress: ProgressCallback | None
+) -> None:
+    if not todo:
+        return
+    from activeobs.experiments.run import RunContext
+
+    context = RunContext.for_scenario(scenario)
+    for key in todo:
+        _run_and_save(scenario, context, key, out_dir)
+        if progress is not None:
+            progress(key, False)
+
+
+def _run_in_pool(
+    scenario: Scenario,
+    todo: Sequence[RunKey],
+    out_dir: Path,
+    jobs: int,
+    progress: ProgressCallback | None,
+) -> None:
+    # forkserver: workers fork from a clean server process, not from a parent whose threads
+    # (a progress bar's refresh thread) may hold locks at fork time.
+    mp_context = multiprocessing.get_context("forkserver")
+    mp_context.set_forkserver_preload(["activeobs.experiments.run"])
+    payload = scenario.model_dump_json(by_alias=True).encode()
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=mp_context, initializer=_init_worker, initargs=(payload,)
     )
+    try:
+        futures: dict[Future[None], RunKey] = {
+            pool.submit(_run_in_worker, key.scheme, key.seed, str(out_dir)): key for key in todo
+        }
+        for future in as_completed(futures):
+            future.result()
+            if progress is not None:
+                progress(futures[future], False)
+    except BaseException:
+        # A failed or interrupted experiment stops at once; finished runs stay on disk.
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _claim_folder(scenario: Scenario, out_dir: Path) -> None:
+    """Record the scenario and version in `out_dir`, or check they match what is there."""
+    scenario_text = dump_scenario(scenario)
+    version_text = json.dumps({"activeobs": __version__}, indent=2) + "\n"
+    for name, text, what in (
+        ("scenario.yaml", scenario_text, f"scenario {scenario.name!r}"),
+        ("version.json", version_text, f"activeobs {__version__}"),
+    ):
+        existing = out_dir / name
+        if existing.is_file() and existing.read_text(encoding="utf-8") != text:
+            raise ActiveObsError(
+                f"{out_dir}: holds results of another experiment ({existing} differs from "
+                f"{what}); choose another output folder or delete this one"
+            )
+    write_text_atomic(out_dir / "scenario.yaml", scenario_text)
+    write_text_atomic(out_dir / "version.json", version_text)
+
+
+def _remove_partial_files(out_dir: Path) -> None:
+    """Delete temporary files an interrupted experiment left behind (see core.atomic). One
+    experiment at a time may use a folder."""
+    for folder in (out_dir, out_dir / "runs", out_dir / "traces"):
+        if folder.is_dir():
+            for leftover in folder.glob(".*.tmp"):
+                leftover.unlink(missing_ok=True)
+
+
+def varying_schemes(records: Sequence[RunRecord]) -> list[str]:
+    """Schemes whose runs differ in anything but the seed (metrics or trajectory)."""
+    seen: dict[str, set[bytes]] = {}
+    for rec in records:
+        same_seed = msgspec.structs.replace(rec.metrics, seed=0)
+        encoded = msgspec.json.encode((same_seed, rec.trajectory))
+        seen.setdefault(rec.metrics.scheme, set()).add(encoded)
+    return sorted(scheme for scheme, variants in seen.items() if len(variants) > 1)
 
 
 CSV_FIELDS = (

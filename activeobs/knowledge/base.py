@@ -306,6 +306,13 @@ class KnowledgeBase:
         """Every change so far, oldest first."""
         return list(self._history)
 
+    def history_since(self, index: int) -> list[KnowledgeChange]:
+        """The changes after the first `index` ones: what a journal written so far lacks."""
+        return self._history[index:]
+
+    def journal_length(self) -> int:
+        return len(self._history)
+
     def to_records(self) -> list[dict[str, Any]]:
         """The journal as plain dicts of str, float and lists (JSON-able)."""
         records: list[dict[str, Any]] = msgspec.to_builtins(self._history)

@@ -141,7 +141,20 @@ class AgentHost:
             return self._last[1]  # the runtime repeated a call whose reply it did not get
         reply = encode_reply(self.handle(request))
         self._last = (request.call_id, reply)
+        self.checkpoint(request, reply)
         return reply
+
+    def checkpoint(self, request: HostRequest, reply: bytes) -> None:
+        """Called after each call, before its reply leaves: a durable host saves its state."""
+
+    def resume(self, call_id: int, reply: bytes, t_s: float) -> None:
+        """Take over from a previous incarnation that answered `call_id` with `reply`: the agent
+        subscribes again, but what its start would publish was published long ago."""
+        self._clock.advance_to(t_s)
+        self._bus.outbox = []
+        self.agent.start()
+        self._bus.outbox = []
+        self._last = (call_id, reply)
 
     def handle(self, request: HostRequest) -> HostReply:
         if request.t_s > self._clock.now_s():

@@ -1,0 +1,152 @@
+"""The runtime loop: stepping virtual time, finishing, and the ways a run can go wrong."""
+
+from __future__ import annotations
+
+import pytest
+
+from activeobs.core.clock import VirtualClock
+from activeobs.domain.facts import on
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent
+from activeobs.runtime.bus import DeliveryError, InProcessBus
+from activeobs.runtime.messages import RunFinished, StaleFact
+from activeobs.runtime.runner import RunOutcome, Runtime, RunStalledError
+
+
+class World:
+    """A simulator stand-in: records how far it was advanced; may announce events."""
+
+    def __init__(self, events_s: tuple[float, ...] = (), stuck: bool = False) -> None:
+        self.advanced_to: list[float] = []
+        self._events_s = list(events_s)
+        self._stuck = stuck
+        self._now_s = 0.0
+
+    def advance(self, until_s: float) -> object:
+        self.advanced_to.append(until_s)
+        self._now_s = until_s
+        self._events_s = [t for t in self._events_s if t > until_s]
+        return None
+
+    def next_event_s(self) -> float | None:
+        if self._stuck:
+            return self._now_s  # an event "now" that never happens
+        return self._events_s[0] if self._events_s else None
+
+
+class Recorder(Agent):
+    """Remembers its ticks and whether it was stopped."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.ticks: list[float] = []
+        self.stopped = False
+
+    def on_tick(self, now_s: float) -> None:
+        self.ticks.append(now_s)
+
+    def on_stop(self) -> None:
+        self.stopped = True
+
+
+class Finisher(Recorder):
+    def __init__(self, at_s: float) -> None:
+        super().__init__("finisher")
+        self._at_s = at_s
+
+    def on_tick(self, now_s: float) -> None:
+        super().on_tick(now_s)
+        if now_s >= self._at_s:
+            self.publish(topics.RUN_FINISHED, RunFinished(now_s, True, ("book_1",), "done"))
+
+
+class Talker(Agent):
+    """Publishes at t = 1."""
+
+    def on_tick(self, now_s: float) -> None:
+        if now_s == 1.0:
+            self.publish(topics.KNOWLEDGE_STALE, StaleFact(on("book_1", "shelf_1"), now_s, 0.5))
+
+
+class Crasher(Agent):
+    def on_start(self) -> None:
+        self.subscribe(topics.KNOWLEDGE_STALE, self._boom)
+
+    def _boom(self, _envelope: object) -> None:
+        raise KeyError("book_1")
+
+
+class Chatterbox(Agent):
+    """Always has something more to say: the instant never settles."""
+
+    def on_idle(self, now_s: float) -> None:
+        self.publish(topics.KNOWLEDGE_STALE, StaleFact(on("book_1", "shelf_1"), now_s, 0.5))
+
+
+def run(
+    agents: list[Agent], world: World, *, tick_s: float = 1.0, max_time_s: float = 10.0
+) -> RunOutcome:
+    clock = VirtualClock()
+    runtime = Runtime(
+        clock=clock,
+        bus=InProcessBus(clock),
+        agents=agents,
+        world=world,
+        tick_s=tick_s,
+        max_time_s=max_time_s,
+    )
+    return runtime.run()
+
+
+def test_a_run_ends_with_the_first_run_finished() -> None:
+    finisher = Finisher(at_s=3.0)
+    outcome = run([finisher], World())
+    assert outcome.finished is not None and outcome.success
+    assert outcome.end_s == 3.0
+    assert outcome.reason == "done"
+    assert finisher.ticks == [1.0, 2.0, 3.0]
+    assert finisher.stopped
+
+
+def test_a_run_that_never_finishes_stops_at_the_time_limit() -> None:
+    world = World()
+    agent = Recorder("idle")
+    outcome = run([agent], world, tick_s=1.5, max_time_s=10.0)
+    assert outcome.finished is None and not outcome.success
+    assert outcome.end_s == 10.0
+    assert "stopped at the limit" in outcome.reason
+    assert agent.ticks == [1.5, 3.0, 4.5, 6.0, 7.5, 9.0, 10.0]  # the last step is cut short
+    assert world.advanced_to == agent.ticks
+    assert agent.stopped
+
+
+def test_time_stops_at_each_world_event_between_ticks() -> None:
+    world = World(events_s=(0.25, 2.5))
+    agent = Recorder("r")
+    run([agent], world, tick_s=1.0, max_time_s=4.0)
+    assert agent.ticks == [0.25, 1.25, 2.25, 2.5, 3.5, 4.0]
+
+
+def test_an_exception_in_an_agent_ends_the_run_naming_the_agent() -> None:
+    with pytest.raises(DeliveryError) as caught:
+        run([Talker("talker"), Crasher("crasher")], World())
+    error = caught.value
+    assert error.subscriber == "crasher"
+    assert error.envelope.topic == topics.KNOWLEDGE_STALE and error.envelope.sender == "talker"
+    assert isinstance(error.cause, KeyError)
+    assert "agent 'crasher' failed on 'knowledge/stale' from 'talker' at t=1.00s" in str(error)
+
+
+def test_agents_that_never_settle_raise_run_stalled() -> None:
+    with pytest.raises(RunStalledError, match="did not settle at t=0.00 s"):
+        run([Chatterbox("chatterbox")], World())
+
+
+def test_a_world_whose_next_event_never_comes_raises_run_stalled() -> None:
+    with pytest.raises(RunStalledError, match="virtual time is stuck at 0.000 s"):
+        run([Recorder("r")], World(stuck=True))
+
+
+def test_agent_names_must_be_unique() -> None:
+    with pytest.raises(ValueError, match="unique"):
+        run([Recorder("twin"), Recorder("twin")], World())
