@@ -28,10 +28,22 @@ class VirtualClock:
 
 
 class WallClock:
-    """Monotonic wall time for real robots, zero at construction."""
+    """Monotonic wall time for real robots, zero at construction.
 
-    def __init__(self) -> None:
+    `speedup` > 1 runs a simulated robot faster than real time while keeping wall-clock
+    semantics (time passes while agents think); real robots use 1.
+    """
+
+    def __init__(self, speedup: float = 1.0) -> None:
+        if speedup <= 0.0:
+            raise ValueError(f"speedup must be positive, got {speedup}")
+        self.speedup = speedup
         self._t0 = time.monotonic()
 
     def now_s(self) -> float:
-        return time.monotonic() - self._t0
+        return (time.monotonic() - self._t0) * self.speedup
+
+    def sleep_until(self, t_s: float) -> None:
+        delay = (t_s - self.now_s()) / self.speedup
+        if delay > 0.0:
+            time.sleep(delay)

@@ -18,7 +18,6 @@ import csv
 import io
 import json
 import math
-import multiprocessing
 import statistics
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -188,14 +187,12 @@ def _run_in_pool(
     jobs: int,
     progress: ProgressCallback | None,
 ) -> None:
-    # forkserver: workers fork from a clean server process, not from a parent whose threads
-    # (a progress bar's refresh thread) may hold locks at fork time.
-    mp_context = multiprocessing.get_context("forkserver")
-    mp_context.set_forkserver_preload(["activeobs.experiments.run"])
+    # The platform's default start method (fork on Linux: workers inherit the imports, and a
+    # script needs no __main__ guard). Forking is safe only while no other thread of the parent
+    # holds a lock, so callers should not run threads meanwhile (the CLI's progress bar
+    # refreshes from `progress`, without a thread).
     payload = scenario.model_dump_json(by_alias=True).encode()
-    pool = ProcessPoolExecutor(
-        max_workers=jobs, mp_context=mp_context, initializer=_init_worker, initargs=(payload,)
-    )
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(payload,))
     try:
         futures: dict[Future[None], RunKey] = {
             pool.submit(_run_in_worker, key.scheme, key.seed, str(out_dir)): key for key in todo

@@ -16,7 +16,7 @@ from activeobs.agents.observation_exec import ObservationExecAgent
 from activeobs.agents.scheduler import SchedulerAgent
 from activeobs.agents.task_decision import TaskDecisionAgent
 from activeobs.agents.task_exec import TaskExecAgent
-from activeobs.core.clock import VirtualClock
+from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
 from activeobs.domains.library import LibraryDomain
@@ -164,11 +164,15 @@ def run_scenario(
     max_time_s: float = 7200.0,
     trace_feedback: bool = True,
     host: Callable[[list[Agent]], list[Agent]] | None = None,
+    wall_clock_speedup: float | None = None,
 ) -> RunArtifacts:
     """Run one scheme on one scenario. Pass a `context` to share set-up between runs.
 
     `host` may replace agents by stand-ins for agents hosted elsewhere
     (`activeobs.runtime.remote`); the robot bridge stays with the simulator.
+    `wall_clock_speedup` runs on wall time instead of virtual time, as with a real robot (the
+    simulator then moves `speedup` times faster than real time); such runs are not
+    reproducible to the byte.
     """
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
@@ -176,7 +180,9 @@ def run_scenario(
     sim = make("library", scenario)
     sim.reset(seed=run_seed)
     kb = initial_knowledge(scenario, chosen, sim.ground_truth.book_places())
-    clock = VirtualClock()
+    clock: VirtualClock | WallClock = (
+        VirtualClock() if wall_clock_speedup is None else WallClock(wall_clock_speedup)
+    )
     bus = InProcessBus(clock)
     recorder = TraceRecorder(include_feedback=trace_feedback)
     bus.subscribe("**", recorder, subscriber="trace")

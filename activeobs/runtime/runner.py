@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-from activeobs.core.clock import VirtualClock
+from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
@@ -46,7 +46,7 @@ class Runtime:
     def __init__(
         self,
         *,
-        clock: VirtualClock,
+        clock: VirtualClock | WallClock,
         bus: InProcessBus,
         agents: list[Agent],
         world: VirtualWorld,
@@ -77,9 +77,34 @@ class Runtime:
         for agent in self._agents:
             agent.start()
         self._settle()
+        if isinstance(self._clock, WallClock):
+            self._run_wall(self._clock)
+        else:
+            self._run_virtual(self._clock)
+        for agent in self._agents:
+            agent.stop()
+        end = self._clock.now_s()
+        if self._finished is None:
+            return RunOutcome(None, end, self._bus.delivered, f"stopped at the limit {end:.0f} s")
+        return RunOutcome(self._finished, end, self._bus.delivered, self._finished.reason)
+
+    def _run_wall(self, clock: WallClock) -> None:
+        """Real time: the robot moves on its own; agents see it every tick."""
+        next_s = clock.now_s()
+        while self._finished is None and clock.now_s() < self._max_time_s:
+            next_s += self._tick_s
+            clock.sleep_until(next_s)
+            now = clock.now_s()
+            self._world.advance(now)
+            for agent in self._agents:
+                agent.tick(now)
+            self._settle()
+
+    def _run_virtual(self, clock: VirtualClock) -> None:
+        """Virtual time: jump to the next tick or simulator event, whichever comes first."""
         stalled = 0
         while self._finished is None:
-            now = self._clock.now_s()
+            now = clock.now_s()
             if now >= self._max_time_s:
                 break
             target = min(now + self._tick_s, self._max_time_s)
@@ -90,16 +115,10 @@ class Runtime:
             if stalled > 1000:
                 raise RunStalledError(f"virtual time is stuck at {now:.3f} s")
             self._world.advance(target)
-            self._clock.advance_to(target)
+            clock.advance_to(target)
             for agent in self._agents:
                 agent.tick(target)
             self._settle()
-        for agent in self._agents:
-            agent.stop()
-        end = self._clock.now_s()
-        if self._finished is None:
-            return RunOutcome(None, end, self._bus.delivered, f"stopped at the limit {end:.0f} s")
-        return RunOutcome(self._finished, end, self._bus.delivered, self._finished.reason)
 
     def _settle(self) -> None:
         self._bus.dispatch()

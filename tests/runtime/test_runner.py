@@ -10,7 +10,7 @@ from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import DeliveryError, InProcessBus
 from activeobs.runtime.messages import RunFinished, StaleFact
-from activeobs.runtime.runner import RunOutcome, Runtime, RunStalledError
+from activeobs.runtime.runner import RunOutcome, RunStalledError, Runtime
 
 
 class World:
@@ -138,12 +138,12 @@ def test_an_exception_in_an_agent_ends_the_run_naming_the_agent() -> None:
 
 
 def test_agents_that_never_settle_raise_run_stalled() -> None:
-    with pytest.raises(RunStalledError, match="did not settle at t=0.00 s"):
+    with pytest.raises(RunStalledError, match=r"did not settle at t=0\.00 s"):
         run([Chatterbox("chatterbox")], World())
 
 
 def test_a_world_whose_next_event_never_comes_raises_run_stalled() -> None:
-    with pytest.raises(RunStalledError, match="virtual time is stuck at 0.000 s"):
+    with pytest.raises(RunStalledError, match=r"virtual time is stuck at 0\.000 s"):
         run([Recorder("r")], World(stuck=True))
 
 
