@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich import box
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -19,51 +21,88 @@ from activeobs.experiments.experiment import (
     run_experiment,
     scenario_is_random,
     summarize,
+    varying_schemes,
 )
 from activeobs.schemes.registry import available_schemes
 
 DEFAULT_SCHEMES = "active,reactive,accompanying,oracle"
 
+# Short headers keep the table within 80 columns; the key printed under it spells them out.
+TABLE_KEY = (
+    "ok: share of runs that delivered every book; path, time: mean ± sd; ratio: mean / the "
+    "oracle's mean; fail: failed task behaviors per run; obs: observations per run; over: "
+    "deadline overruns, all runs"
+)
 
-def results_table(records: list[RunRecord], *, random: bool) -> Table:
-    summaries = summarize(records)
-    table = Table(title="Active observation vs. the baselines")
-    for column in (
-        "scheme",
-        "success",
-        "path (m)",
-        "time (s)",
-        "path / oracle",
-        "time / oracle",
-        "failed behaviors",
-        "observations",
-        "overruns",
-    ):
-        table.add_column(column, justify="left" if column == "scheme" else "right")
-    for s in summaries:
+
+def results_table(records: list[RunRecord]) -> Table:
+    table = Table(
+        title="Active observation vs. the baselines",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        collapse_padding=True,
+    )
+    headers = ("scheme", "ok", "path m", "time s", "path\nratio", "time\nratio", "fail", "obs")
+    for header in (*headers, "over"):
+        table.add_column(header, justify="left" if header == "scheme" else "right")
+
+    def ratio_text(value: float | None) -> str:
+        return "-" if value is None else f"{value:.2f}"
+
+    for s in summarize(records):
         table.add_row(
             s.scheme,
             f"{s.success_rate:.0%}",
             f"{s.path_mean_m:.1f} ± {s.path_sd_m:.1f}",
             f"{s.time_mean_s:.1f} ± {s.time_sd_s:.1f}",
-            "-" if s.path_ratio_to_oracle is None else f"{s.path_ratio_to_oracle:.2f}",
-            "-" if s.time_ratio_to_oracle is None else f"{s.time_ratio_to_oracle:.2f}",
+            ratio_text(s.path_ratio_to_oracle),
+            ratio_text(s.time_ratio_to_oracle),
             f"{s.failed_mean:.1f}",
             f"{s.observations_mean:.1f}",
             str(s.overruns),
         )
+    return table
+
+
+def table_notes(records: list[RunRecord], *, random: bool) -> list[str]:
+    """What the table alone does not say: the paper's ratios and whether runs were identical."""
+    summaries = summarize(records)
     notes = []
     for other in ("reactive", "accompanying"):
         p, t = ratio(summaries, "active", other, "path"), ratio(summaries, "active", other, "time")
         if p is not None and t is not None:
             notes.append(f"active/{other}: path {p:.2f}, time {t:.2f}")
-    if not random:
+    varying = varying_schemes(records)
+    several = [s.scheme for s in summaries if s.runs > 1]
+    if not random and not varying and several:
         notes.append(
-            "the scenario has no randomness (no sensor noise, stochastic readers or "
-            "timing jitter), so every run of a scheme is identical"
+            "every run of a scheme is identical: the scenario has no randomness (no sensor "
+            "noise, stochastic readers or timing jitter), so the seed changes nothing"
         )
-    table.caption = "; ".join(notes)
-    return table
+    elif not random and varying:
+        notes.append(
+            f"runs of {', '.join(varying)} differ although the scenario has no randomness: "
+            "a determinism bug, please report it"
+        )
+    elif random:
+        same = [s for s in several if s not in varying]
+        if same:
+            notes.append(f"runs of {', '.join(same)} are identical despite the scenario's noise")
+    return notes
+
+
+def _wrap(text: str, width: int) -> str:
+    return textwrap.fill(text, width=width, initial_indent="  ", subsequent_indent="    ")
+
+
+def _console_for(table: Table) -> Console:
+    """A terminal's own width; otherwise (pipe, file, CI) wide enough for the table, where
+    rich would otherwise assume 80 columns and fold the cells."""
+    console = Console()
+    if console.is_terminal:
+        return console
+    needed = Console(width=400).measure(table).maximum
+    return Console(width=max(80, needed))
 
 
 def experiment(
@@ -79,7 +118,6 @@ def experiment(
     figures: Annotated[bool, typer.Option(help="Make the figures at the end.")] = True,
 ) -> None:
     """Run each scheme several times, print the comparison table, write results and figures."""
-    console = Console()
     with user_errors():
         loaded = open_scenario(scenario)
         names = [s.strip() for s in schemes.split(",") if s.strip()]
@@ -89,30 +127,40 @@ def experiment(
                 f"--schemes: unknown scheme(s) {', '.join(unknown) or '(none given)'}; "
                 f"expected a comma-separated list of: {', '.join(available_schemes())}"
             )
+        names = list(dict.fromkeys(names))
+        # No refresh thread: the bar redraws on each finished run, and worker processes are
+        # forked while no other thread runs (see run_experiment).
         with Progress(
             TextColumn("{task.description}"),
             BarColumn(),
             MofNCompleteColumn(),
             TimeElapsedColumn(),
-            console=console,
+            console=Console(stderr=True),
             transient=True,
+            auto_refresh=False,
         ) as progress:
             task = progress.add_task("runs", total=len(names) * runs)
 
             def tick(key: RunKey, skipped: bool) -> None:
                 note = " (already done)" if skipped else ""
                 progress.update(task, advance=1, description=f"{key.stem}{note}")
+                progress.refresh()
 
             records = run_experiment(
                 loaded, names, runs=runs, out_dir=out, jobs=jobs, progress=tick
             )
-        console.print(results_table(records, random=scenario_is_random(loaded)))
-        console.print(f"results: {out}/summary.csv, {out}/runs/, {out}/traces/")
+        table = results_table(records)
+        console = _console_for(table)
+        console.print(table)
+        for note in table_notes(records, random=scenario_is_random(loaded)):
+            console.print(_wrap(note, console.width), markup=False, highlight=False)
+        console.print(_wrap(f"key: {TABLE_KEY}", console.width), markup=False, style="dim")
+        console.print(f"results: {out}/summary.csv, {out}/runs/, {out}/traces/", markup=False)
         if figures:
             from activeobs.viz.figures import make_figures
 
             written = make_figures(out)
-            console.print(f"figures: {out}/figures/ ({len(written)} files)")
+            console.print(f"figures: {out}/figures/ ({len(written)} files)", markup=False)
 
 
 def plot(

@@ -52,6 +52,7 @@ class HostReply(msgspec.Struct, frozen=True):
     call_id: int
     agent: str
     subscriptions: tuple[str, ...] = ()  # start: the agent's subscription patterns, in order
+    hooks: tuple[str, ...] = ()  # start: which of on_tick / on_idle the agent overrides
     outbox: tuple[OutItem, ...] = ()
     error: str = ""  # the agent raised: what, and on which call
     schema_version: int = SCHEMA_VERSION
@@ -168,8 +169,15 @@ class AgentHost:
             return HostReply(
                 request.call_id, self.agent.name, error=f"{type(exc).__name__}: {exc} ({what})"
             )
-        subscriptions = tuple(bus.patterns) if request.kind == "start" else ()
-        return HostReply(request.call_id, self.agent.name, subscriptions, tuple(bus.outbox))
+        if request.kind != "start":
+            return HostReply(request.call_id, self.agent.name, (), (), tuple(bus.outbox))
+        kind = type(self.agent)
+        hooks = tuple(
+            h for h in ("on_tick", "on_idle") if getattr(kind, h) is not getattr(Agent, h)
+        )
+        return HostReply(
+            request.call_id, self.agent.name, tuple(bus.patterns), hooks, tuple(bus.outbox)
+        )
 
     def _dispatch(self, request: HostRequest) -> None:
         kind = request.kind
@@ -217,6 +225,7 @@ class RemoteAgent(Agent):
         super().__init__(name)
         self._channel = channel
         self._calls = 0
+        self._hooks: frozenset[str] = frozenset()
         self.calls_made = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
@@ -265,15 +274,19 @@ class RemoteAgent(Agent):
 
     def start(self) -> None:
         reply = self._call("start")
+        self._hooks = frozenset(reply.hooks)
         for index, pattern in enumerate(reply.subscriptions):
             self.subscribe(pattern, self._deliver_to(index))
         self._apply(reply)
 
+    # An agent without a tick or idle hook does nothing there: no call is needed.
     def tick(self, now_s: float) -> None:
-        self._apply(self._call("tick"))
+        if "on_tick" in self._hooks:
+            self._apply(self._call("tick"))
 
     def idle(self, now_s: float) -> None:
-        self._apply(self._call("idle"))
+        if "on_idle" in self._hooks:
+            self._apply(self._call("idle"))
 
     def stop(self) -> None:
         self._apply(self._call("stop"))

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from activeobs.robot.skills import SkillFeedback, SkillGoal, SkillResult
+from activeobs.robot.skills import SkillGoal, SkillResult
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
-    BridgedFeedback,
     BridgedResult,
     SkillControl,
     SkillRequest,
@@ -27,12 +26,12 @@ class SkillClient:
         self._count = 0
         self._on_result: dict[str, ResultHandler] = {}
         self._on_state: dict[str, StateHandler] = {}
-        self.last_feedback: SkillFeedback | None = None
 
     def start(self) -> None:
+        # No feedback subscription here: agents that need the robot's pose subscribe to
+        # robot/feedback themselves, and the others are spared a message per tick.
         self._agent.on_payload(topics.ROBOT_RESULT, BridgedResult, self._result)
         self._agent.on_payload(topics.ROBOT_STATE, SkillStateUpdate, self._state)
-        self._agent.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._feedback)
 
     def send(
         self, goal: SkillGoal, on_result: ResultHandler, on_state: StateHandler | None = None
@@ -61,6 +60,3 @@ class SkillClient:
         handler = self._on_state.get(msg.goal_id)
         if handler is not None:
             handler(msg)
-
-    def _feedback(self, msg: BridgedFeedback) -> None:
-        self.last_feedback = msg.feedback
