@@ -43,6 +43,17 @@ class KnowledgeAgent(Agent):
     def kb(self) -> KnowledgeBase:
         return self._kb
 
+    def with_base(self, kb: KnowledgeBase) -> KnowledgeAgent:
+        """The same agent over another base (a restored one)."""
+        return KnowledgeAgent(
+            kb,
+            threshold=self._threshold,
+            watched_objects=self._watched,
+            sighting_confidence=self._sighting_confidence,
+            absence_confidence=self._absence_confidence,
+            name=self.name,
+        )
+
     @property
     def threshold(self) -> float:
         return self._threshold

@@ -393,7 +393,8 @@ class ObservationExecAgent(Agent):
         run.skill_id = None
         scan = result.scan
         if scan is None or result.state is not SkillState.SUCCEEDED:
-            self._finish(ObservationResult.ABORTED, f"scan failed: {result.reason}")
+            # A scan we canceled ourselves (preempted, withdrawn) did not fail: say why it ended.
+            self._finish(ObservationResult.ABORTED, run.stopping or f"scan failed: {result.reason}")
             return
         self.publish(
             topics.KNOWLEDGE_UPDATE,

@@ -135,6 +135,7 @@ class AgentHost:
         self._bus = _CapturingBus()
         agent.attach(self._bus, self._clock)
         self._last: tuple[int, bytes] | None = None
+        self.stopped = False
 
     def handle_bytes(self, data: bytes) -> bytes:
         request = decode_request(data)
@@ -195,6 +196,7 @@ class AgentHost:
             self.agent.idle(request.t_s)
         elif kind == "stop":
             self.agent.stop()
+            self.stopped = True
         else:
             raise ValueError(f"unknown host request kind {kind!r}")
 

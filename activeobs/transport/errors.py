@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from activeobs.core.errors import ActiveObsError
+from activeobs.scenario.problems import Problem
 
 
 class TransportConfigError(ActiveObsError):
-    """A transport configuration is invalid. `problems` holds one line per problem."""
+    """A transport configuration is invalid. `problems` holds one line per problem; `located`
+    the same problems with their field paths, when known (to add file lines)."""
 
-    def __init__(self, source: str, problems: list[str]) -> None:
+    def __init__(self, source: str, problems: list[str], located: Sequence[Problem] = ()) -> None:
         self.source = source
         self.problems = problems
+        self.located = tuple(located)
         lines = "\n".join(f"  - {p}" for p in problems)
         super().__init__(f"{source}: {len(problems)} problem(s)\n{lines}")
 
@@ -45,3 +50,14 @@ class RemoteError(TransportError):
 
 class TransportClosedError(TransportError):
     """The transport was used after `close()`."""
+
+
+class HandlerError(TransportError):
+    """A handler raised on one of zenoh's threads; `ZenohTransport.check()` raises it on yours."""
+
+    def __init__(self, who: str, key: str, sender: str, cause: BaseException) -> None:
+        self.who = who
+        self.key = key
+        self.sender = sender
+        self.cause = cause
+        super().__init__(f"{who} failed on {key} from {sender}: {type(cause).__name__}: {cause}")

@@ -221,6 +221,10 @@ def first_runs(records: Sequence[RunRecord]) -> dict[str, RunRecord]:
     return first
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _new_figure(width_in: float, height_in: float) -> Figure:
     fig = Figure(figsize=(width_in, height_in))
     FigureCanvasAgg(fig)
@@ -468,15 +472,30 @@ def path_time_figure(records: Sequence[RunRecord]) -> Figure:
 # --- time per task step -------------------------------------------------------------------------
 
 
+def _bar_polygons(
+    x: npt.NDArray[np.int_],
+    bottom: npt.NDArray[np.float64],
+    height: npt.NDArray[np.float64],
+    *,
+    width: float,
+) -> list[npt.NDArray[np.float64]]:
+    half = width / 2.0
+    return [
+        np.array([(xi - half, b), (xi + half, b), (xi + half, b + h), (xi - half, b + h)])
+        for xi, b, h in zip(x, bottom, height, strict=True)
+        if h > 0.0
+    ]
+
+
 def step_times_figure(records: Sequence[RunRecord]) -> Figure:
     """Time per task step of each scheme's lowest-seed run, stacked verify / search / task."""
     first = first_runs(records)
     schemes = _ordered(list(first))
     panel_in = 3.0
-    fig = _new_figure(11.0, panel_in * len(schemes) + 0.7)
+    fig = _new_figure(11.0, panel_in * len(schemes) + 0.9)
     height_in = fig.get_figheight()
     fig.subplots_adjust(
-        left=0.07, right=0.99, top=1.0 - 0.65 / height_in, bottom=1.05 / height_in, hspace=0.85
+        left=0.07, right=0.99, top=1.0 - 0.85 / height_in, bottom=1.05 / height_in, hspace=0.85
     )
     top = max(
         (s.task_s + s.verify_s + s.search_s for r in first.values() for s in r.metrics.steps),
@@ -490,9 +509,17 @@ def step_times_figure(records: Sequence[RunRecord]) -> Figure:
         search = np.array([s.search_s for s in m.steps])
         task = np.array([s.task_s for s in m.steps])
         # Bottom to top in the order they ran: observations before or during the task behavior.
-        ax.bar(x, verify, color=KIND_COLOURS["verify"], width=0.75)
-        ax.bar(x, search, bottom=verify, color=KIND_COLOURS["search"], width=0.75)
-        ax.bar(x, task, bottom=verify + search, color=KIND_COLOURS["task"], width=0.75)
+        # One collection per kind rather than one Rectangle artist per bar: much faster to draw.
+        bottom = np.zeros(len(m.steps))
+        for kind, heights in (("verify", verify), ("search", search), ("task", task)):
+            ax.add_collection(
+                PolyCollection(
+                    _bar_polygons(x, bottom, heights, width=0.75),
+                    facecolors=KIND_COLOURS[kind],
+                    edgecolors="none",
+                )
+            )
+            bottom = bottom + heights
         ax.set_xticks(x, [s.label for s in m.steps], rotation=28, ha="right", fontsize=7.5)
         ax.set_xlim(-0.6, max(len(m.steps), 1) - 0.4)
         ax.set_ylim(0, top * 1.08)
@@ -614,7 +641,7 @@ def timeline_figure(records: Sequence[RunRecord], views: Mapping[str, TraceView]
         ax.grid(axis="x", alpha=0.3)
         ax.set_axisbelow(True)
         ax.set_title(
-            f"{scheme}: done at {m.total_time_s:.0f} s; {suspensions} suspension(s), "
+            f"{scheme}: done at {m.total_time_s:.0f} s; {_count(suspensions, 'suspension')}, "
             f"{failures} failed, {cancels} cancelled (seed {m.seed})",
             color=_colour(scheme),
             fontweight="bold",

@@ -30,15 +30,26 @@ from activeobs.world.pose import Pose2D
 
 
 class FlatMap:
-    """No obstacles, 1 m/s, no turning: travel time is the straight-line distance."""
+    """1 m/s, no turning: travel time is the straight-line distance times `path_factor`.
 
-    def __init__(self, places: dict[str, Pose2D], viewpoints: dict[str, tuple[Pose2D, ...]]):
+    A factor above 1 stands for paths around obstacles: the straight-line `lower_bound_s` then
+    underestimates, as it does on a real map.
+    """
+
+    def __init__(
+        self,
+        places: dict[str, Pose2D],
+        viewpoints: dict[str, tuple[Pose2D, ...]],
+        *,
+        path_factor: float = 1.0,
+    ):
         self.places = places
         self.views = viewpoints
         self.scan_s = 8.0
+        self.path_factor = path_factor
 
     def travel_s(self, start: Pose2D, goal: Pose2D) -> float:
-        return start.distance_to(goal)
+        return start.distance_to(goal) * self.path_factor
 
     def lower_bound_s(self, start: Pose2D, goal: Pose2D) -> float:
         return start.distance_to(goal)

@@ -126,6 +126,24 @@ def test_a_scan_asserts_denies_and_moves_a_book_to_one_place() -> None:
     assert kb.belief(on("book_1", "shelf_1")) is not None
 
 
+def test_an_unwatched_book_is_denied_only_where_it_was_believed() -> None:
+    h = make(library_kb())
+    h.at(10.0)
+    h.send(topics.KNOWLEDGE_UPDATE, scan(10.0, {"book_9": "shelf_1"}, covered=()))
+    assert kinds(deltas(h)[-1]) == [
+        ("retracted", "on(book_9, shelf_3)"),
+        ("asserted", "on(book_9, shelf_1)"),
+    ]
+    # book_9 is known to be on shelf_1 now: a scan of shelf_3 says nothing about it.
+    h.at(20.0)
+    h.send(topics.KNOWLEDGE_UPDATE, scan(20.0, {}, covered=("shelf_3",)))
+    assert kinds(deltas(h)[-1]) == [
+        ("denied", "on(book_1, shelf_3)"),
+        ("denied", "on(book_2, shelf_3)"),
+        ("denied", "on(book_3, shelf_3)"),
+    ]
+
+
 def test_task_effects_are_applied_and_published_in_order() -> None:
     h = make(library_kb())
     h.at(5.0)

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
 from activeobs.agents.observation_exec import ObservationExecAgent
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
 from activeobs.domain.facts import Fact, on
@@ -76,8 +79,10 @@ def make(
     *,
     limit_s: float | None = 15.0,
     max_detour_s: float = 10.0,
+    path_factor: float = 1.0,
 ) -> Harness:
-    services = FlatMap(PLACES, {place: (pose,) for place, pose in VIEW.items()})
+    views: dict[str, tuple[Pose2D, ...]] = {place: (pose,) for place, pose in VIEW.items()}
+    services = FlatMap(PLACES, views, path_factor=path_factor)
     agent = ObservationExecAgent(
         kind,
         scheme or ActiveScheme(),
@@ -241,6 +246,49 @@ def test_the_verify_time_limit_is_respected() -> None:
     at_pose(h, Pose2D(5.0, 0.0))
     h.at(1.0)  # it looks again once per trigger period
     assert len(asked(h)) == 1
+
+
+def test_detour_and_limit_are_judged_on_paths_not_straight_lines() -> None:
+    # Paths 1.5 times the straight line. From x = 5 the straight-line bounds fit (detour 0.6 s,
+    # verify 13.1 s), the paths do not: detour 8.2 s > 5 s; verify 7.6 + 8 = 15.6 s > 15 s.
+    narrow = make(VERIFY, max_detour_s=5.0, limit_s=None, path_factor=1.5)
+    on_the_way(narrow, VERIFY_V, Pose2D(5.0, 0.0))
+    assert asked(narrow) == []
+    short = make(VERIFY, max_detour_s=20.0, limit_s=15.0, path_factor=1.5)
+    on_the_way(short, VERIFY_V, Pose2D(5.0, 0.0))
+    assert asked(short) == []
+    both = make(VERIFY, max_detour_s=20.0, limit_s=None, path_factor=1.5)
+    on_the_way(both, VERIFY_V, Pose2D(5.0, 0.0))
+    [envelope] = asked(both)
+    assert math.isclose(request_of(envelope).travel_s, 1.5 * math.sqrt(26.0))
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    x_m=st.floats(-5.0, 25.0),
+    y_m=st.floats(-5.0, 5.0),
+    path_factor=st.floats(1.0, 2.0),
+    max_detour_s=st.floats(0.0, 20.0),
+    limit_s=st.floats(5.0, 30.0),
+)
+def test_an_opportunity_is_asked_for_exactly_when_it_fits(
+    x_m: float, y_m: float, path_factor: float, max_detour_s: float, limit_s: float
+) -> None:
+    pose = Pose2D(x_m, y_m)
+    services = FlatMap(PLACES, {}, path_factor=path_factor)
+    viewpoint = VIEW["shelf_v"]
+    there_s = services.travel_s(pose, viewpoint)
+    direct_s = services.travel_s(pose, PLACES["shelf_a"])
+    detour_s = there_s + 8.0 + services.travel_s(viewpoint, PLACES["shelf_a"]) - direct_s
+    # Away from the boundaries, where rounding could go either way.
+    assume(abs(detour_s - max_detour_s) > 1e-6 and abs(there_s + 8.0 - limit_s) > 1e-6)
+    h = make(VERIFY, max_detour_s=max_detour_s, limit_s=limit_s, path_factor=path_factor)
+    on_the_way(h, VERIFY_V, pose)
+    fits = detour_s <= max_detour_s and there_s + 8.0 <= limit_s
+    assert len(asked(h)) == (1 if fits else 0)
+    if fits:
+        request = request_of(asked(h)[0])
+        assert math.isclose(request.travel_s, there_s) and request.end_pose == viewpoint
 
 
 def test_reactive_never_interrupts_a_route() -> None:
@@ -433,6 +481,21 @@ def test_preemption_cancels_the_robot_and_releases_it() -> None:
     assert releases(h) == [request_of(envelope).request_id]
     assert events(h) == ["start", "fail"]
     assert len(h.goals()) == 1  # no scan after a preemption
+
+
+def test_a_scan_cut_short_by_preemption_says_so() -> None:
+    h = make(VERIFY)
+    on_the_way(h, VERIFY_V, Pose2D(5.0, 0.0))
+    envelope = asked(h)[0]
+    answer(h, envelope)
+    arrive(h)
+    scan_goal = last_goal(h)
+    h.send(topics.schedule_preempt("observation_exec.verify"), request_of(envelope))
+    assert controls(h) == [(scan_goal.goal_id, "cancel")]
+    h.finish_goal(scan_goal, SkillState.CANCELED, VIEW["shelf_v"], reason="canceled")
+    [result] = outcomes(h)
+    assert result.result is RESULT.ABORTED and "preempted" in result.reason
+    assert releases(h) == [request_of(envelope).request_id]
 
 
 def test_a_preemption_of_another_request_is_ignored() -> None:

@@ -151,6 +151,15 @@ def test_the_first_snapshot_gives_the_initial_plan(make: Maker) -> None:
     assert decisions(h) == ["plan p1: 12 steps"]
 
 
+def test_a_repeated_snapshot_is_not_a_new_initial_plan(make: Maker) -> None:
+    # A restarted knowledge agent replays its whole base again.
+    h = make()
+    h.at(5.0)
+    h.send(topics.KNOWLEDGE_DELTA, delta(5.0, *KNOWN, snapshot=True), sender="knowledge")
+    assert len(plans(h)) == 1
+    assert make.planner.calls == 1
+
+
 def test_an_unknown_book_becomes_unresolved_steps_of_the_initial_plan(make: Maker) -> None:
     h = make(known=KNOWN[:2])
     [p1] = plans(h)

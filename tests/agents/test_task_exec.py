@@ -49,18 +49,14 @@ CONFIDENT = change("asserted", BOOK_AT, 0.0, 0.95, "prior")
 STALE = change("asserted", BOOK_AT, -900.0, 0.9, "prior")
 
 
-def make(
-    behavior: str,
-    scheme: ObservationScheme,
-    *known: BeliefChange,
-    observes_before: bool | None = None,
-) -> Harness:
+def make(behavior: str, scheme: ObservationScheme, *known: BeliefChange) -> Harness:
+    """As the run wires them: the scheme's gate applies right before fetch only."""
     agent = TaskExecAgent(
         behavior,
         scheme,
         ExponentialDecay({"on": 600.0}, 600.0),
         threshold=THRESHOLD,
-        observes_before=behavior == "fetch" if observes_before is None else observes_before,
+        observes_before=behavior == "fetch",
     )
     h = make_harness(agent)
     h.send(topics.KNOWLEDGE_DELTA, delta(0.0, *known, snapshot=True), sender="knowledge")

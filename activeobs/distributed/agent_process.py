@@ -1,0 +1,79 @@
+"""One agent in its own process, served over Zenoh to the runtime that owns the clock.
+
+    python -m activeobs.distributed.agent_process --spec SPEC.json --agent knowledge
+
+The spec (written by the launcher, or by hand for an agent on another host) says which scenario,
+scheme and seed, and how to reach the others. The knowledge agent keeps its base in SQLite
+under the spec's store folder, so a restarted process carries on where the last one stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+import time
+from pathlib import Path
+
+import msgspec
+
+from activeobs.agents.knowledge import KnowledgeAgent
+from activeobs.distributed.spec import LaunchSpec, build_named_agent, zenoh_config
+from activeobs.knowledge.base import KnowledgeBase
+from activeobs.knowledge.decay import ExponentialDecay
+from activeobs.knowledge.store import KnowledgeStore
+from activeobs.runtime.durable import DurableKnowledgeHost
+from activeobs.runtime.remote import AgentHost
+
+
+def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
+    agent = build_named_agent(spec, agent_name)
+    if not isinstance(agent, KnowledgeAgent):
+        return AgentHost(agent)
+    decay = ExponentialDecay.from_scenario(spec.scenario().knowledge)
+
+    def rebuild(kb: KnowledgeBase | None) -> KnowledgeAgent:
+        return agent if kb is None else agent.with_base(kb)
+
+    store = KnowledgeStore(Path(spec.store_dir) / f"{agent_name}.sqlite")
+    return DurableKnowledgeHost.open(rebuild, store, decay)
+
+
+def serve(spec: LaunchSpec, agent_name: str) -> int:
+    import zenoh
+
+    from activeobs.transport.hosting import ZenohHostServer
+
+    host = make_host(spec, agent_name)
+    session = zenoh.open(zenoh_config(spec, listen=False))
+    server = ZenohHostServer(session, spec.site, spec.robot, host)
+    parent = os.getppid()
+    done = threading.Event()
+    try:
+        # Serve until the runtime says stop, or the launcher that started us is gone.
+        while not done.is_set():
+            if host.stopped or (spec.exit_with_parent and os.getppid() != parent):
+                break
+            time.sleep(0.05)
+    finally:
+        server.close()
+        session.close()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spec", required=True, type=Path, help="launch spec (JSON)")
+    parser.add_argument("--agent", required=True, help="name of the agent to run")
+    args = parser.parse_args(argv)
+    try:
+        spec = msgspec.json.decode(args.spec.read_bytes(), type=LaunchSpec)
+    except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
+        print(f"{args.spec}: not a launch spec: {exc}", file=sys.stderr)
+        return 2
+    return serve(spec, args.agent)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
