@@ -155,12 +155,17 @@ def experiment(
         for note in table_notes(records, random=scenario_is_random(loaded)):
             console.print(_wrap(note, console.width), markup=False, highlight=False)
         console.print(_wrap(f"key: {TABLE_KEY}", console.width), markup=False, style="dim")
-        console.print(f"results: {out}/summary.csv, {out}/runs/, {out}/traces/", markup=False)
+        # soft_wrap: a path stays on one line, whole for copying.
+        console.print(
+            f"results: {out}/summary.csv, {out}/runs/, {out}/traces/", markup=False, soft_wrap=True
+        )
         if figures:
             from activeobs.viz.figures import make_figures
 
             written = make_figures(out)
-            console.print(f"figures: {out}/figures/ ({len(written)} files)", markup=False)
+            console.print(
+                f"figures: {out}/figures/ ({len(written)} files)", markup=False, soft_wrap=True
+            )
 
 
 def plot(

@@ -10,12 +10,13 @@ from collections.abc import Callable
 
 import typer
 
-from activeobs.cli import experiment_cmds, run_cmds, scenario_cmds
+from activeobs.cli import experiment_cmds, launch_cmds, run_cmds, scenario_cmds
 
 _COMMAND_MODULES: tuple[Callable[[typer.Typer], None], ...] = (
     scenario_cmds.register,
     run_cmds.register,
     experiment_cmds.register,
+    launch_cmds.register,
 )
 
 

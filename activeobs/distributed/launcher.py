@@ -16,6 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgspec
 
@@ -26,6 +27,9 @@ from activeobs.runtime.agent import Agent
 from activeobs.runtime.remote import RemoteAgent
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
+
+if TYPE_CHECKING:
+    import zenoh
 
 
 def free_port() -> int:
@@ -75,6 +79,8 @@ class Launch:
     processes: dict[str, AgentProcess] = field(default_factory=dict)
     gone: set[str] = field(default_factory=set)  # liveliness tokens seen to disappear
     restarts: list[str] = field(default_factory=list)
+    startup_s: float = 0.0  # wall time to start the agent processes and see them alive
+    run_s: float = 0.0  # wall time of the run itself, once every agent was reachable
 
 
 class SupervisedChannel:
@@ -83,7 +89,7 @@ class SupervisedChannel:
     def __init__(
         self,
         launch: Launch,
-        session: object,
+        session: zenoh.Session,
         name: str,
         *,
         timeout_s: float,
@@ -99,7 +105,7 @@ class SupervisedChannel:
             launch.spec.site,
             launch.spec.robot,
             name,
-            timeout_s=timeout_s,  # type: ignore[arg-type]
+            timeout_s=timeout_s,
         )
         self._before_call = before_call
         self._calls = 0
@@ -128,12 +134,12 @@ class SupervisedChannel:
         wait_alive(self._session, self._launch, {self._name}, timeout_s=60.0)
 
 
-def wait_alive(session: object, launch: Launch, names: set[str], *, timeout_s: float) -> None:
+def wait_alive(session: zenoh.Session, launch: Launch, names: set[str], *, timeout_s: float) -> None:
     from activeobs.transport.hosting import alive_agents
 
     deadline = time.monotonic() + timeout_s
     while True:
-        seen = alive_agents(session, launch.spec.site, launch.spec.robot, timeout_s=1.0)  # type: ignore[arg-type]
+        seen = alive_agents(session, launch.spec.site, launch.spec.robot, timeout_s=1.0)
         missing = names - seen
         if not missing:
             return
@@ -216,9 +222,13 @@ def launch_run(
                     )
                 )
             wait_alive(session, launch, set(launch.processes), timeout_s=120.0)
+            marks.append(time.monotonic())
             return out
 
+        marks = [time.monotonic()]
         artifacts = run_scenario(scenario, scheme, seed=spec.seed, host=host)
+        launch.startup_s = marks[1] - marks[0]
+        launch.run_s = time.monotonic() - marks[1]
         return artifacts, launch
     finally:
         for proc in launch.processes.values():

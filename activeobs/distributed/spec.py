@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import cache
+from typing import TYPE_CHECKING
 
 import msgspec
 
@@ -12,6 +13,9 @@ from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
 from activeobs.schemes.registry import get_scheme
 from activeobs.sim.registry import make
+
+if TYPE_CHECKING:
+    import zenoh
 
 
 class LaunchSpec(msgspec.Struct, frozen=True):
@@ -50,9 +54,9 @@ def build_named_agent(spec: LaunchSpec, name: str) -> Agent:
     return agents[name]
 
 
-def zenoh_config(spec: LaunchSpec, *, listen: bool) -> object:
+def zenoh_config(spec: LaunchSpec, *, listen: bool) -> zenoh.Config:
     """Peer mode, multicast scouting off, loopback unless the endpoint says otherwise."""
-    import zenoh
+    import zenoh  # only distributed runs need it
 
     conf = zenoh.Config()
     conf.insert_json5("mode", '"peer"')

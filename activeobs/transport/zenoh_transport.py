@@ -179,7 +179,7 @@ class ZenohTransport:
             except _RejectionError as rejected:
                 self._reject(sample_key, rejected)
                 return
-            self._run(who, sample_key, envelope.sender, lambda: handler(envelope))
+            self._run(who, sample_key, repr(envelope.sender), lambda: handler(envelope))
 
         return self._declare(
             f"subscription {key}", lambda: self._session.declare_subscriber(key, on_sample)
@@ -337,6 +337,11 @@ class ZenohTransport:
         self._check_open()
         info = self._session.info
         return tuple(sorted(str(z) for z in [*info.peers_zid(), *info.routers_zid()]))
+
+    def links(self) -> tuple[tuple[str, str], ...]:
+        """(local, remote) locators of every open link, sorted: `tls/...` when TLS is on."""
+        self._check_open()
+        return tuple(sorted((link.src, link.dst) for link in self._session.info.links()))
 
     def wait_for_peers(self, count: int = 1, *, timeout_s: float) -> tuple[str, ...]:
         """Wait until at least `count` peers are connected; PeerTimeoutError after `timeout_s`.

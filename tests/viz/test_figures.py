@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -10,11 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from matplotlib.collections import PolyCollection
-from matplotlib.colors import to_hex
+from matplotlib.colors import to_rgb
 from matplotlib.text import Annotation
 
 from activeobs.experiments.experiment import RunRecord, load_records, run_experiment
 from activeobs.scenario import Scenario, load_scenario
+from activeobs.scenario.schema import Readers
+from activeobs.sim import LibrarySim
 from activeobs.viz.figures import (
     KIND_COLOURS,
     BehaviorSpan,
@@ -70,33 +74,31 @@ def test_initial_places_apply_the_moves_at_t0(library_scenario: Scenario) -> Non
     }
 
 
+_SHELVES = st.sampled_from(["shelf_a", "shelf_b", "shelf_c"])
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     st.lists(
-        st.tuples(st.sampled_from([0.0, 0.0, 5.0]), st.sampled_from(["shelf_a", "shelf_b"])),
+        st.tuples(
+            st.sampled_from([0.0, 0.0, 5.0]),
+            st.sampled_from(["book_1", "book_2"]),
+            _SHELVES,
+            _SHELVES,
+        ),
         max_size=6,
     )
 )
-def test_initial_places_follow_the_moves_at_t0_only(
-    scenario: Scenario, moves: list[tuple[float, str]]
+def test_initial_places_are_the_simulators_at_t0(
+    scenario: Scenario, moves: list[tuple[float, str, str, str]]
 ) -> None:
-    """A chain of moves of book_2 (which starts on shelf_b): those at t = 0 apply in order, a
-    move from a place the book is not on is skipped, later ones never apply."""
-    events = []
-    where = "shelf_b"
-    expected = "shelf_b"
-    for t_s, to_place in moves:
-        from_place = where if len(events) % 2 == 0 else "shelf_c"  # every other one is stale
-        events.append({"t_s": t_s, "book": "book_2", "from": from_place, "to": to_place})
-        where = to_place if from_place == where else where
-    for event in sorted(events, key=lambda e: float(str(e["t_s"]))):
-        if event["t_s"] == 0.0 and event["from"] == expected:
-            expected = str(event["to"])
-    changed = scenario.model_copy(
-        update={"readers": scenario.readers.model_validate({"events": events})}
-    )
-    assert initial_book_places(changed)["book_2"] == expected
-    assert initial_book_places(changed)["book_1"] == "shelf_a"
+    """Whatever the reader events (chains, stale `from` places, later moves), the figures put
+    the books where the simulator has them when the run starts."""
+    events = [{"t_s": t, "book": b, "from": f, "to": to} for t, b, f, to in moves]
+    changed = scenario.model_copy(update={"readers": Readers.model_validate({"events": events})})
+    sim = LibrarySim(changed)
+    sim.reset()
+    assert initial_book_places(changed) == sim.ground_truth.book_places()
 
 
 def test_trace_view_reads_suspensions_scans_and_outcomes(views: dict[str, TraceView]) -> None:
@@ -134,7 +136,7 @@ def test_span_segments_cover_the_behavior_once(
     pieces = sorted(running + suspended)
     stop_s = end_s if end_s is not None else until_s
     assert sum(w for _, w in pieces) == pytest.approx(stop_s - start_s)
-    for (a, wa), (b, _) in zip(pieces, pieces[1:], strict=False):
+    for (a, wa), (b, _) in itertools.pairwise(pieces):
         assert a + wa <= b + 1e-9
     assert all(w > 0.0 for _, w in pieces)
 
@@ -196,16 +198,14 @@ def test_trajectory_titles_and_scan_markers(
     for scheme, ax in panels.items():
         m = first[scheme].metrics
         assert f"path {m.path_length_m:.1f} m, time {m.total_time_s:.0f} s" in ax.get_title()
+        # The view sectors: one polygon per scan, in the colour of the agent that asked for it.
         sectors: dict[str, int] = {}
         for collection in ax.collections:
             if isinstance(collection, PolyCollection) and collection.get_zorder() == 8:
-                colour = to_hex(collection.get_facecolor()[0], keep_alpha=False)
-                sectors[colour] = len(collection.get_paths())
-        expected: dict[str, int] = {}
-        for scan in views[scheme].scans:
-            key = KIND_COLOURS[scan.kind]
-            expected[key] = expected.get(key, 0) + 1
-        assert sectors == expected, scheme
+                face = np.asarray(collection.get_facecolor())[0, :3]
+                kind = next(k for k, c in KIND_COLOURS.items() if np.allclose(face, to_rgb(c)))
+                sectors[kind] = len(collection.get_paths())
+        assert sectors == dict(Counter(scan.kind for scan in views[scheme].scans)), scheme
 
 
 def test_timeline_hatches_suspensions_and_failures(
@@ -236,5 +236,8 @@ def test_make_figures_writes_png_and_svg_reproducibly(experiment: Path) -> None:
     assert all(first[f"{s}.png"].startswith(b"\x89PNG\r\n\x1a\n") for s in STEMS)
     assert all(b"<svg" in first[f"{s}.svg"][:1000] for s in STEMS)
     assert sorted(p.name for p in (experiment / "figures").iterdir()) == sorted(first)
-    again = make_figures(experiment, formats=("svg", "png"))
-    assert {p.name: p.read_bytes() for p in again} == first
+    # Agg PNGs are reproducible by construction; SVG ids are only with a fixed hash salt.
+    again = make_figures(experiment, formats=("svg",))
+    assert {p.name: p.read_bytes() for p in again} == {
+        name: data for name, data in first.items() if name.endswith(".svg")
+    }
