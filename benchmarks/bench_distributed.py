@@ -15,17 +15,22 @@ from pathlib import Path
 
 from activeobs.distributed.launcher import launch_run
 from activeobs.experiments.run import RunContext, run_scenario
+from activeobs.planning.cache import CachingPlanner
+from activeobs.planning.engines import make_planner
 from activeobs.scenario import load_scenario
 
 
 def main(repeats: int = 3) -> None:
     scenario = load_scenario("library")
     context = RunContext.for_scenario(scenario)
-    run_scenario(scenario, "active", context=context)  # warm the plan memo, as agents would
     local = []
     for _ in range(repeats):
+        # A cold plan memo, as in a freshly started task decision process.
+        cold = RunContext(
+            context.services, context.domain, CachingPlanner(make_planner("fast-downward"))
+        )
         t0 = time.perf_counter()
-        art = run_scenario(scenario, "active", context=context)
+        art = run_scenario(scenario, "active", context=cold)
         local.append(time.perf_counter() - t0)
     remote, startup = [], []
     for _ in range(repeats):
@@ -36,7 +41,7 @@ def main(repeats: int = 3) -> None:
         startup.append(launch.startup_s)
     lo, re_ = statistics.median(local), statistics.median(remote)
     print(f"default active run, {art.metrics.messages} messages, median of {repeats}:")
-    print(f"  in-process                 {lo:6.3f} s")
+    print(f"  in-process (cold planner)  {lo:6.3f} s")
     print(f"  10 agent processes, Zenoh  {re_:6.3f} s  ({re_ / lo:.1f}x)")
     print(f"  start-up of the processes  {statistics.median(startup):6.3f} s")
     print("  traces identical: yes")

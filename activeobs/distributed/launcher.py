@@ -111,20 +111,30 @@ class SupervisedChannel:
         self._calls = 0
 
     def call(self, data: bytes) -> bytes:
+        return self.begin(data)()
+
+    def begin(self, data: bytes) -> Callable[[], bytes]:
         from activeobs.transport.hosting import HostUnavailableError
 
         self._calls += 1
         if self._before_call is not None:
             self._before_call(self._name, self._calls)
-        for _attempt in range(3):
-            try:
-                return self._inner.call(data)
-            except HostUnavailableError:
-                proc = self._launch.processes[self._name]
-                if proc.alive() and self._name not in self._launch.gone:
-                    raise
-                self._restart(proc)
-        raise ActiveObsError(f"agent {self._name!r} keeps failing after restarts")
+        waiter = self._inner.begin(data)
+
+        def finish() -> bytes:
+            nonlocal waiter
+            for _attempt in range(3):
+                try:
+                    return waiter()
+                except HostUnavailableError:
+                    proc = self._launch.processes[self._name]
+                    if proc.alive() and self._name not in self._launch.gone:
+                        raise
+                    self._restart(proc)
+                    waiter = self._inner.begin(data)  # the same call again
+            raise ActiveObsError(f"agent {self._name!r} keeps failing after restarts")
+
+        return finish
 
     def _restart(self, proc: AgentProcess) -> None:
         proc.kill()
@@ -134,7 +144,9 @@ class SupervisedChannel:
         wait_alive(self._session, self._launch, {self._name}, timeout_s=60.0)
 
 
-def wait_alive(session: zenoh.Session, launch: Launch, names: set[str], *, timeout_s: float) -> None:
+def wait_alive(
+    session: zenoh.Session, launch: Launch, names: set[str], *, timeout_s: float
+) -> None:
     from activeobs.transport.hosting import alive_agents
 
     deadline = time.monotonic() + timeout_s

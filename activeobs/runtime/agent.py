@@ -44,6 +44,14 @@ class Agent:
     def idle(self, now_s: float) -> None:
         self.on_idle(now_s)
 
+    def begin_tick(self, now_s: float) -> Callable[[], None] | None:
+        """For agents in other processes: start the tick and return what completes it, so
+        that several agents tick at once. None: tick synchronously."""
+        return None
+
+    def begin_idle(self, now_s: float) -> Callable[[], None] | None:
+        return None
+
     def stop(self) -> None:
         self.on_stop()
 

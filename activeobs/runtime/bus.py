@@ -7,7 +7,7 @@ leak between agents and a run behaves as it would across processes.
 
 from __future__ import annotations
 
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -128,8 +128,34 @@ class InProcessBus:
         targets = [s for s in self._subs if topic_matches(s.pattern, envelope.topic)]
         if reply_handler is not None:
             self._call(envelope.topic.split("/")[1], reply_handler, envelope)
-        for sub in targets:
-            self._call(sub.subscriber, sub.handler, envelope)
+        # Handlers of agents in other processes can start together (each agent once per
+        # message); they are completed in subscription order, so the queue ends up as if they
+        # had run one after the other.
+        counts = Counter(s.subscriber for s in targets)
+        started: dict[int, Callable[[], None]] = {}
+        for index, sub in enumerate(targets):
+            begin = getattr(sub.handler, "begin", None)
+            if begin is not None and counts[sub.subscriber] == 1:
+                started[index] = self._guarded(
+                    sub.subscriber, envelope, lambda b=begin: b(envelope)
+                )
+        for index, sub in enumerate(targets):
+            finish = started.get(index)
+            if finish is None:
+                self._call(sub.subscriber, sub.handler, envelope)
+            else:
+                self._call(sub.subscriber, lambda _e, f=finish: f(), envelope)
+
+    @classmethod
+    def _guarded(
+        cls, subscriber: str, envelope: Envelope, begin: Callable[[], Callable[[], None]]
+    ) -> Callable[[], None]:
+        try:
+            return begin()
+        except (DeliveryError, LivelockError):
+            raise
+        except Exception as exc:
+            raise DeliveryError(subscriber, envelope, exc) from exc
 
     @staticmethod
     def _call(subscriber: str, handler: Handler, envelope: Envelope) -> None:

@@ -204,9 +204,17 @@ class AgentHost:
 # --- the runtime side -------------------------------------------------------------------------
 
 
+Waiter = Callable[[], bytes]
+
+
 class HostChannel(Protocol):
     def call(self, data: bytes) -> bytes:
         """Send an encoded HostRequest, return the encoded HostReply."""
+        ...
+
+    def begin(self, data: bytes) -> Waiter:
+        """Send a request now and return what waits for its reply, so that calls to
+        different hosts can be under way at once."""
         ...
 
 
@@ -218,6 +226,27 @@ class LocalChannel:
 
     def call(self, data: bytes) -> bytes:
         return self._host.handle_bytes(data)
+
+    def begin(self, data: bytes) -> Waiter:
+        reply = self._host.handle_bytes(data)
+        return lambda: reply
+
+
+class _Forward:
+    """The handler of one of a remote agent's subscriptions. The bus may `begin` it for
+    several agents at once and finish them in subscription order (see InProcessBus)."""
+
+    def __init__(self, agent: RemoteAgent, kind: str, **fields: int) -> None:
+        self._agent = agent
+        self._kind = kind
+        self._fields = fields
+
+    def __call__(self, envelope: Envelope) -> None:
+        self.begin(envelope)()
+
+    def begin(self, envelope: Envelope) -> Callable[[], None]:
+        waiter = self._agent._begin(self._kind, envelope=envelope, **self._fields)
+        return lambda: self._agent._apply(waiter())
 
 
 class RemoteAgent(Agent):
@@ -231,17 +260,25 @@ class RemoteAgent(Agent):
         self.calls_made = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
+        return self._begin(kind, **fields)()
+
+    def _begin(self, kind: str, **fields: object) -> Callable[[], HostReply]:
         self._calls += 1
         self.calls_made += 1
         request = HostRequest(self._calls, kind, self.now_s(), **fields)  # type: ignore[arg-type]
-        reply = decode_reply(self._channel.call(encode_request(request)))
-        if reply.call_id != request.call_id:
-            raise RemoteAgentError(
-                f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
-            )
-        if reply.error:
-            raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
-        return reply
+        waiter = self._channel.begin(encode_request(request))
+
+        def finish() -> HostReply:
+            reply = decode_reply(waiter())
+            if reply.call_id != request.call_id:
+                raise RemoteAgentError(
+                    f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
+                )
+            if reply.error:
+                raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
+            return reply
+
+        return finish
 
     def _apply(self, reply: HostReply) -> None:
         bus = self.bus
@@ -269,10 +306,7 @@ class RemoteAgent(Agent):
         return forward
 
     def _deliver_to(self, index: int) -> Handler:
-        def forward(envelope: Envelope) -> None:
-            self._apply(self._call("deliver", envelope=envelope, subscription=index))
-
-        return forward
+        return _Forward(self, "deliver", subscription=index)
 
     def start(self) -> None:
         reply = self._call("start")
@@ -283,12 +317,26 @@ class RemoteAgent(Agent):
 
     # An agent without a tick or idle hook does nothing there: no call is needed.
     def tick(self, now_s: float) -> None:
-        if "on_tick" in self._hooks:
-            self._apply(self._call("tick"))
+        done = self.begin_tick(now_s)
+        if done is not None:
+            done()
 
     def idle(self, now_s: float) -> None:
-        if "on_idle" in self._hooks:
-            self._apply(self._call("idle"))
+        done = self.begin_idle(now_s)
+        if done is not None:
+            done()
+
+    def begin_tick(self, now_s: float) -> Callable[[], None] | None:
+        return self._begin_hook("on_tick", "tick")
+
+    def begin_idle(self, now_s: float) -> Callable[[], None] | None:
+        return self._begin_hook("on_idle", "idle")
+
+    def _begin_hook(self, hook: str, kind: str) -> Callable[[], None] | None:
+        if hook not in self._hooks:
+            return lambda: None
+        waiter = self._begin(kind)
+        return lambda: self._apply(waiter())
 
     def stop(self) -> None:
         self._apply(self._call("stop"))

@@ -96,8 +96,7 @@ class Runtime:
             clock.sleep_until(next_s)
             now = clock.now_s()
             self._world.advance(now)
-            for agent in self._agents:
-                agent.tick(now)
+            self._all("tick", now)
             self._settle()
 
     def _run_virtual(self, clock: VirtualClock) -> None:
@@ -116,16 +115,30 @@ class Runtime:
                 raise RunStalledError(f"virtual time is stuck at {now:.3f} s")
             self._world.advance(target)
             clock.advance_to(target)
-            for agent in self._agents:
-                agent.tick(target)
+            self._all("tick", target)
             self._settle()
+
+    def _all(self, hook: str, now_s: float) -> None:
+        """Tick (or idle) every agent in order. Agents in other processes are started first
+        and completed in order, which gives the same messages as one after the other: agents
+        share nothing, and what they publish is only queued."""
+        started = [
+            (a, a.begin_tick(now_s) if hook == "tick" else a.begin_idle(now_s))
+            for a in self._agents
+        ]
+        for agent, done in started:
+            if done is not None:
+                done()
+            elif hook == "tick":
+                agent.tick(now_s)
+            else:
+                agent.idle(now_s)
 
     def _settle(self) -> None:
         self._bus.dispatch()
         now = self._clock.now_s()
         for _ in range(self._max_idle_rounds):
-            for agent in self._agents:
-                agent.idle(now)
+            self._all("idle", now)
             if self._bus.pending() == 0:
                 return
             self._bus.dispatch()

@@ -74,7 +74,14 @@ class ZenohHostChannel:
         self.agent = agent
 
     def call(self, data: bytes) -> bytes:
+        return self.begin(data)()
+
+    def begin(self, data: bytes) -> Callable[[], bytes]:
+        """Send the query now; the returned function waits for its reply."""
         replies = self._session.get(self._key, payload=data, timeout=self._timeout_s)
+        return lambda: self._first(replies)
+
+    def _first(self, replies: zenoh.Handler[zenoh.Reply]) -> bytes:
         for reply in replies:
             if reply.ok is not None:
                 return bytes(reply.ok.payload.to_bytes())

@@ -92,19 +92,6 @@ def _is_matching(status: object) -> bool:
     return matching
 
 
-_Declared = (
-    zenoh.Subscriber[None]
-    | zenoh.Queryable[None]
-    | zenoh.Publisher
-    | zenoh.Querier
-    | zenoh.LivelinessToken
-)
-
-
-def _undeclare(entity: _Declared) -> None:
-    entity.undeclare()  # type: ignore[no-untyped-call]  # unannotated in zenoh 1.10's stubs
-
-
 def _poll_until(done: Callable[[], bool], timeout_s: float) -> bool:
     deadline = time.monotonic() + timeout_s
     while not done():
@@ -124,7 +111,7 @@ class Declaration:
 
     def close(self) -> None:
         if self._entity is not None:
-            _undeclare(self._entity)
+            self._entity.undeclare()
             self._entity = None
 
     def __repr__(self) -> str:
@@ -198,7 +185,7 @@ class ZenohTransport:
                     f"within {timeout_s:.3f} s; peers: {len(self.peers())}"
                 )
         finally:
-            _undeclare(probe)
+            probe.undeclare()
 
     # --- request / reply ----------------------------------------------------------------------
 
@@ -278,7 +265,7 @@ class ZenohTransport:
                     f"{timeout_s:.3f} s; peers: {len(self.peers())}"
                 )
         finally:
-            _undeclare(probe)
+            probe.undeclare()
 
     # --- liveliness ---------------------------------------------------------------------------
 
@@ -297,7 +284,7 @@ class ZenohTransport:
             token = self._tokens.pop(agent, None)
         if token is None:
             raise ValueError(f"{self.name}: agent {agent!r} was not announced here")
-        _undeclare(token)
+        token.undeclare()
 
     def watch_liveliness(self, callback: LivelinessCallback) -> Declaration:
         """Call `callback(agent, alive)` (on a zenoh thread) for every agent of this robot
@@ -407,7 +394,7 @@ class ZenohTransport:
             declarations, self._declarations = self._declarations, []
         for declaration in declarations:
             declaration.close()
-        self._session.close()  # type: ignore[no-untyped-call]  # unannotated in the stubs
+        self._session.close()
 
     @property
     def closed(self) -> bool:

@@ -62,8 +62,10 @@ ARROW_LENGTH_M = 0.34
 ARROW_WIDTH_M = 0.26
 VIEW_CONE_RANGE_M = 0.9
 
-# Task lanes first, navigation next to the observations that suspend it.
-TIMELINE_LANES = ("fetch", "place", "goto_shelf", "goto_table", "verify", "search")
+# Timeline rows of the library domain: task lanes first, navigation next to the observations
+# that suspend it. Behaviors of other domains get rows of their own after these.
+TASK_LANES = ("fetch", "place", "goto_shelf", "goto_table")
+OBSERVATION_LANES = ("verify", "search")
 
 
 # --- inputs -------------------------------------------------------------------------------------
@@ -562,31 +564,45 @@ class _Bars:
     suspended: list[tuple[float, float]] = field(default_factory=list)
     failed: list[tuple[float, float]] = field(default_factory=list)
     cancelled: list[tuple[float, float]] = field(default_factory=list)
+    cancelled_at_s: list[float] = field(default_factory=list)
 
 
-def _lane_bars(view: TraceView, until_s: float) -> dict[str, _Bars]:
-    lanes: dict[str, _Bars] = {}
+def timeline_lanes(views: Sequence[TraceView]) -> tuple[list[str], list[str]]:
+    """(task lanes, observation lanes): the library's in a fixed order, then any others."""
+    names = {(s.category, s.name) for view in views for s in view.behaviors}
+    tasks = list(TASK_LANES) + sorted(n for c, n in names if c == "task" and n not in TASK_LANES)
+    observations = list(OBSERVATION_LANES) + sorted(
+        n for c, n in names if c != "task" and n not in OBSERVATION_LANES
+    )
+    return tasks, observations
+
+
+def _lane_bars(view: TraceView, until_s: float) -> dict[tuple[str, str], _Bars]:
+    lanes: dict[tuple[str, str], _Bars] = {}
     for span in view.behaviors:
-        lane = span.name if span.name in TIMELINE_LANES else "search"
-        bars = lanes.setdefault(lane, _Bars())
+        category = "task" if span.category == "task" else "observation"
+        bars = lanes.setdefault((category, span.name), _Bars())
         running, suspended = span.segments(until_s)
         if span.outcome == "fail":
             bars.failed.extend(running)
         elif span.outcome in ("cancel", "withdraw"):
             bars.cancelled.extend(running)
+            bars.cancelled_at_s.append(span.end_s if span.end_s is not None else until_s)
         else:
             bars.running.extend(running)
         bars.suspended.extend(suspended)
     return lanes
 
 
-def _draw_lanes(ax: Axes, view: TraceView, until_s: float) -> tuple[int, int, int]:
+def _draw_lanes(
+    ax: Axes, view: TraceView, until_s: float, rows: Mapping[tuple[str, str], int]
+) -> tuple[int, int, int]:
     """Returns the numbers of suspensions, failures and cancellations drawn."""
     height = 0.74
     ends: list[tuple[float, int]] = []
-    for lane, bars in _lane_bars(view, until_s).items():
-        row = TIMELINE_LANES.index(lane)
-        colour = KIND_COLOURS["task"] if row < 4 else KIND_COLOURS[lane]
+    for (category, name), bars in _lane_bars(view, until_s).items():
+        row = rows[(category, name)]
+        colour = KIND_COLOURS["task"] if category == "task" else KIND_COLOURS.get(name, "#999999")
         y = (row - height / 2, height)
         if bars.running:
             ax.broken_barh(bars.running, y, facecolors=colour, edgecolors="none")
@@ -607,7 +623,8 @@ def _draw_lanes(ax: Axes, view: TraceView, until_s: float) -> tuple[int, int, in
             ax.broken_barh(
                 bars.cancelled, y, facecolors=colour, edgecolors="black", alpha=0.55, linewidth=0.8
             )
-            ends.extend((start + width, row) for start, width in bars.cancelled)
+        # The mark sits at the cancellation, which may come while the behavior is suspended.
+        ends.extend((t_s, row) for t_s in bars.cancelled_at_s)
     if ends:
         ax.plot([t for t, _ in ends], [r for _, r in ends], ls="", marker="X", ms=8, color="black")
     suspensions = sum(len(s.suspensions) for s in view.behaviors)
@@ -628,15 +645,21 @@ def timeline_figure(records: Sequence[RunRecord], views: Mapping[str, TraceView]
         left=0.085, right=0.985, top=1.0 - 0.75 / height_in, bottom=0.5 / height_in, hspace=0.42
     )
     end_s = max(r.metrics.total_time_s for r in first.values())
+    task_lanes, observation_lanes = timeline_lanes(list(views.values()))
+    labels = task_lanes + observation_lanes
+    rows = {("task", n): i for i, n in enumerate(task_lanes)} | {
+        ("observation", n): len(task_lanes) + i for i, n in enumerate(observation_lanes)
+    }
     axes = fig.subplots(len(schemes), 1, sharex=True, squeeze=False)[:, 0]
     for ax, scheme in zip(axes, schemes, strict=True):
         m = first[scheme].metrics
         view = views.get(scheme, TraceView((), ()))
-        suspensions, failures, cancels = _draw_lanes(ax, view, m.total_time_s)
-        ax.axhline(3.5, color="#bbbbbb", lw=0.8)  # task lanes above, observations below
+        suspensions, failures, cancels = _draw_lanes(ax, view, m.total_time_s, rows)
+        # Task lanes above the line, observations below.
+        ax.axhline(len(task_lanes) - 0.5, color="#bbbbbb", lw=0.8)
         ax.axvline(m.total_time_s, color=_colour(scheme), lw=1.2, ls="--")
-        ax.set_yticks(range(len(TIMELINE_LANES)), TIMELINE_LANES, fontsize=8)
-        ax.set_ylim(len(TIMELINE_LANES) - 0.45, -0.55)
+        ax.set_yticks(range(len(labels)), labels, fontsize=8)
+        ax.set_ylim(len(labels) - 0.45, -0.55)
         ax.xaxis.set_major_locator(MultipleLocator(50.0))
         ax.grid(axis="x", alpha=0.3)
         ax.set_axisbelow(True)

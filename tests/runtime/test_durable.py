@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -44,6 +45,10 @@ class CrashingChannel:
 
     def _open(self) -> DurableKnowledgeHost:
         return DurableKnowledgeHost.open(self._make, KnowledgeStore(self._path), self._decay)
+
+    def begin(self, data: bytes) -> Callable[[], bytes]:
+        reply = self.call(data)
+        return lambda: reply
 
     def call(self, data: bytes) -> bytes:
         self._calls += 1

@@ -83,14 +83,14 @@ def test_tls_and_auth_settings(tmp_path: Path) -> None:
         ({"tls": TlsConfig(root_ca=Path("ca.pem"))}, r"tls.certificate: needed to listen"),
         ({"auth": AuthConfig(user="a")}, r"auth: expected password"),
         (
-            {"auth": AuthConfig(user="a", password="p")},  # type: ignore[arg-type]
+            {"auth": AuthConfig(user="a", password="p")},
             r"auth.credentials_file: needed to listen",
         ),
     ],
 )
 def test_bad_combinations_name_the_field(fields: dict[str, object], expected: str) -> None:
     with pytest.raises(TransportConfigError, match=expected):
-        TransportConfig(**fields)  # type: ignore[arg-type]
+        TransportConfig.model_validate(fields)
 
 
 def test_tls_refuses_plain_tcp_endpoints() -> None:

@@ -28,7 +28,7 @@ def test_fifo_and_drain() -> None:
 
 
 def test_get_times_out_clearly() -> None:
-    with pytest.raises(TimeoutError, match="no message arrived within 0.010 s"):
+    with pytest.raises(TimeoutError, match=r"no message arrived within 0\.010 s"):
         InboxQueue().get(timeout_s=0.01)
 
 
@@ -43,10 +43,12 @@ def test_bad_arguments() -> None:
 @given(st.lists(st.integers(0, 40), min_size=1, max_size=4))
 def test_concurrent_producers_lose_nothing_and_keep_each_ones_order(counts: list[int]) -> None:
     inbox = InboxQueue(maxsize=8)  # small: producers block while the consumer drains
-    producers = [
-        threading.Thread(target=lambda p=p, n=n: [inbox.put(envelope(f"p{p}", i)) for i in range(n)])
-        for p, n in enumerate(counts)
-    ]
+
+    def produce(producer: int, count: int) -> None:
+        for seq in range(count):
+            inbox.put(envelope(f"p{producer}", seq))
+
+    producers = [threading.Thread(target=produce, args=(p, n)) for p, n in enumerate(counts)]
     for thread in producers:
         thread.start()
     received = [inbox.get(timeout_s=5.0) for _ in range(sum(counts))]

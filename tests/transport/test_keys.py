@@ -49,7 +49,12 @@ def test_every_activeobs_topic_is_a_valid_key() -> None:
 
 @pytest.mark.parametrize(
     ("field", "site", "robot"),
-    [("site", "my site", "r1"), ("site", "", "r1"), ("robot", "lib", "r/1"), ("robot", "lib", "1r")],
+    [
+        ("site", "my site", "r1"),
+        ("site", "", "r1"),
+        ("robot", "lib", "r/1"),
+        ("robot", "lib", "1r"),
+    ],
 )
 def test_bad_site_or_robot_names_the_field(field: str, site: str, robot: str) -> None:
     with pytest.raises(KeyExprError, match=rf"^{field}: "):
@@ -58,13 +63,13 @@ def test_bad_site_or_robot_names_the_field(field: str, site: str, robot: str) ->
 
 @pytest.mark.parametrize("topic", ["", "a//b", "/a", "a/", "a/*", "a/**", "a/$x", "a?b", "@x/y"])
 def test_bad_topics_are_refused(topic: str) -> None:
-    with pytest.raises(KeyExprError, match="^topic: "):
+    with pytest.raises(KeyExprError, match=r"^topic: "):
         check_topic(topic)
 
 
 @pytest.mark.parametrize("pattern", ["a/*", "*", "a/**/b", "a/b**", "/**"])
 def test_patterns_are_only_those_of_the_bus(pattern: str) -> None:
-    with pytest.raises(KeyExprError, match="^pattern: "):
+    with pytest.raises(KeyExprError, match=r"^pattern: "):
         check_pattern(pattern)
 
 

@@ -13,13 +13,13 @@ import pytest
 
 pytest.importorskip("zenoh")
 
-from activeobs.runtime import topics  # noqa: E402
-from activeobs.runtime.messages import Envelope, ScheduleRelease  # noqa: E402
-from activeobs.transport.config import AuthConfig, TlsConfig, TransportConfig  # noqa: E402
-from activeobs.transport.errors import PeerTimeoutError  # noqa: E402
-from activeobs.transport.inbox import InboxQueue  # noqa: E402
-from activeobs.transport.zenoh_transport import ZenohTransport  # noqa: E402
-from tests.transport.conftest import (  # noqa: E402
+from activeobs.runtime import topics
+from activeobs.runtime.messages import Envelope, ScheduleRelease
+from activeobs.transport.config import AuthConfig, TlsConfig, TransportConfig
+from activeobs.transport.errors import PeerTimeoutError
+from activeobs.transport.inbox import InboxQueue
+from activeobs.transport.zenoh_transport import ZenohTransport
+from tests.transport.conftest import (
     CONNECT_TIMEOUT_S,
     REFUSAL_WINDOW_S,
     Certs,
@@ -147,7 +147,7 @@ def auth_dialer(port: int, auth: AuthConfig | None) -> TransportConfig:
 
 def test_auth_right_password_connects(users: Path) -> None:
     port = free_port()
-    right = AuthConfig(user="robot", password="s3cret")  # type: ignore[arg-type]
+    right = AuthConfig(user="robot", password="s3cret")
     listener, dialer = open_pair(auth_listener(port, users), auth_dialer(port, right))
     with listener, dialer:
         assert_connected_and_talking(listener, dialer)
@@ -155,7 +155,7 @@ def test_auth_right_password_connects(users: Path) -> None:
 
 def test_auth_wrong_password_is_refused(users: Path) -> None:
     port = free_port()
-    wrong = AuthConfig(user="robot", password="guess")  # type: ignore[arg-type]
+    wrong = AuthConfig(user="robot", password="guess")
     listener, dialer = open_pair(auth_listener(port, users), auth_dialer(port, wrong))
     with listener, dialer:
         assert_refused(listener, dialer, because="user/password auth is on .*'robot'")

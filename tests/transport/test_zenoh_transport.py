@@ -6,15 +6,18 @@ import logging
 import threading
 from collections.abc import Iterator
 
+import msgspec
 import pytest
 
-zenoh = pytest.importorskip("zenoh")
+pytest.importorskip("zenoh")
 
-from activeobs.domain.facts import on  # noqa: E402
-from activeobs.runtime import topics  # noqa: E402
-from activeobs.runtime.messages import Envelope, ScheduleRelease, StaleFact, encode  # noqa: E402
-from activeobs.transport.config import TransportConfig  # noqa: E402
-from activeobs.transport.errors import (  # noqa: E402
+import zenoh
+
+from activeobs.domain.facts import on
+from activeobs.runtime import topics
+from activeobs.runtime.messages import Envelope, ScheduleRelease, StaleFact, encode
+from activeobs.transport.config import TransportConfig
+from activeobs.transport.errors import (
     HandlerError,
     MatchTimeoutError,
     NoServerError,
@@ -23,9 +26,9 @@ from activeobs.transport.errors import (  # noqa: E402
     RequestTimeoutError,
     TransportClosedError,
 )
-from activeobs.transport.inbox import InboxQueue  # noqa: E402
-from activeobs.transport.zenoh_transport import ZenohTransport  # noqa: E402
-from tests.transport.conftest import (  # noqa: E402
+from activeobs.transport.inbox import InboxQueue
+from activeobs.transport.zenoh_transport import ZenohTransport
+from tests.transport.conftest import (
     CONNECT_TIMEOUT_S,
     ROBOT,
     SITE,
@@ -54,7 +57,7 @@ def raw(pair: Pair) -> Iterator[zenoh.Session]:
         assert wait_until(lambda: len(session.info.peers_zid()) >= 1)
         yield session
     finally:
-        session.close()
+        session.close()  # type: ignore[no-untyped-call]  # untyped in zenoh's stubs
 
 
 def matched(publisher: zenoh.Publisher) -> bool:
@@ -151,7 +154,7 @@ def test_bad_messages_are_rejected_named_and_counted(
     good = stale(3, sender="intruder")
     with caplog.at_level(logging.ERROR, logger="activeobs.transport.zenoh_transport"):
         publisher.put(b"\x00\xffnot msgpack")
-        publisher.put(encode(Envelope(**{**_fields(good), "schema_version": 99})))
+        publisher.put(encode(msgspec.structs.replace(good, schema_version=99)))
         publisher.put(encode(stale(2, topic=topics.PLAN_SEQUENCE, sender="intruder")))
         publisher.put(encode(good))
         # The receiver survived all three: the good message, sent last, still arrives.
@@ -164,10 +167,6 @@ def test_bad_messages_are_rejected_named_and_counted(
     assert "from an unknown sender: undecodable message" in lines[0]
     assert "from 'intruder'" in lines[1] and "schema version 99, expected 1" in lines[1]
     assert "from 'intruder'" in lines[2] and "addressed to topic 'plan/sequence'" in lines[2]
-
-
-def _fields(envelope: Envelope) -> dict[str, object]:
-    return {f: getattr(envelope, f) for f in envelope.__struct_fields__}
 
 
 def test_a_bad_request_is_answered_with_an_error(pair: Pair) -> None:
@@ -215,7 +214,7 @@ def test_a_failing_server_answers_with_its_error(pair: Pair) -> None:
     pair.dialer.serve(topics.SCHEDULE_REQUEST, broken, server="scheduler")
     pair.listener.wait_for_server(topics.SCHEDULE_REQUEST, timeout_s=WAIT_S)
     request = release(topics.SCHEDULE_REQUEST, "observation_exec.verify", 1)
-    with pytest.raises(RemoteError, match="scheduler failed on .* KeyError: 'no such request'"):
+    with pytest.raises(RemoteError, match=r"scheduler failed on .* KeyError: 'no such request'"):
         pair.listener.request(topics.SCHEDULE_REQUEST, request, timeout_s=WAIT_S)
     assert pair.dialer.handler_failures == 1
     with pytest.raises(HandlerError, match="scheduler failed") as caught:
@@ -234,7 +233,7 @@ def test_a_slow_server_times_out(pair: Pair) -> None:
     pair.listener.wait_for_server(topics.SCHEDULE_REQUEST, timeout_s=WAIT_S)
     request = release(topics.SCHEDULE_REQUEST, "x", 1)
     try:
-        with pytest.raises(RequestTimeoutError, match="no reply on .* within 0.200 s"):
+        with pytest.raises(RequestTimeoutError, match=r"no reply on .* within 0\.200 s"):
             pair.listener.request(topics.SCHEDULE_REQUEST, request, timeout_s=0.2)
     finally:
         release_server.set()
@@ -258,7 +257,7 @@ def test_a_raising_handler_is_logged_counted_and_raised_by_check(pair: Pair) -> 
     assert wait_until(lambda: len(received) == 3)
     assert received == [0, 1, 2]  # the subscription went on after the failure
     assert pair.dialer.handler_failures == 1
-    with pytest.raises(HandlerError, match="knowledge_view failed on .* from 'knowledge'"):
+    with pytest.raises(HandlerError, match=r"knowledge_view failed on .* from 'knowledge'"):
         pair.dialer.check()
 
 
