@@ -132,30 +132,26 @@ class InProcessBus:
         # message); they are completed in subscription order, so the queue ends up as if they
         # had run one after the other.
         counts = Counter(s.subscriber for s in targets)
-        started: dict[int, Callable[[], None]] = {}
+        started: dict[int, Handler] = {}
         for index, sub in enumerate(targets):
             begin = getattr(sub.handler, "begin", None)
             if begin is not None and counts[sub.subscriber] == 1:
-                started[index] = self._guarded(
-                    sub.subscriber, envelope, lambda b=begin: b(envelope)
-                )
+                started[index] = self._begin(sub.subscriber, envelope, begin)
         for index, sub in enumerate(targets):
-            finish = started.get(index)
-            if finish is None:
-                self._call(sub.subscriber, sub.handler, envelope)
-            else:
-                self._call(sub.subscriber, lambda _e, f=finish: f(), envelope)
+            self._call(sub.subscriber, started.get(index, sub.handler), envelope)
 
-    @classmethod
-    def _guarded(
-        cls, subscriber: str, envelope: Envelope, begin: Callable[[], Callable[[], None]]
-    ) -> Callable[[], None]:
+    @staticmethod
+    def _begin(
+        subscriber: str, envelope: Envelope, begin: Callable[[Envelope], Callable[[], None]]
+    ) -> Handler:
+        """Start a handler; what is returned completes it when called."""
         try:
-            return begin()
+            finish = begin(envelope)
         except (DeliveryError, LivelockError):
             raise
         except Exception as exc:
             raise DeliveryError(subscriber, envelope, exc) from exc
+        return lambda _envelope: finish()
 
     @staticmethod
     def _call(subscriber: str, handler: Handler, envelope: Envelope) -> None:

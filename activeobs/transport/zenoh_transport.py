@@ -105,14 +105,21 @@ class Declaration:
     """A subscription, a server or a liveliness watch. `close()` ends it; so does closing the
     transport."""
 
-    def __init__(self, what: str, entity: zenoh.Subscriber[None] | zenoh.Queryable[None]) -> None:
+    def __init__(
+        self,
+        what: str,
+        entity: zenoh.Subscriber[None] | zenoh.Queryable[None],
+        forget: Callable[[Declaration], None],
+    ) -> None:
         self.what = what
         self._entity: zenoh.Subscriber[None] | zenoh.Queryable[None] | None = entity
+        self._forget = forget
 
     def close(self) -> None:
-        if self._entity is not None:
-            self._entity.undeclare()
-            self._entity = None
+        entity, self._entity = self._entity, None
+        if entity is not None:
+            entity.undeclare()
+            self._forget(self)
 
     def __repr__(self) -> str:
         state = "closed" if self._entity is None else "open"
@@ -177,6 +184,7 @@ class ZenohTransport:
         next message is not lost; MatchTimeoutError after `timeout_s`. (Subscribers in this
         session always get every message.)"""
         key = self.keys.topic_key(topic)
+        self._check_open()
         probe = self._session.declare_publisher(key, allowed_destination=zenoh.Locality.REMOTE)
         try:
             if not _poll_until(lambda: _is_matching(probe.matching_status), timeout_s):
@@ -257,6 +265,7 @@ class ZenohTransport:
         """Return once a server of `topic` in another session is known here;
         MatchTimeoutError after `timeout_s`."""
         key = self.keys.topic_key(topic)
+        self._check_open()
         probe = self._session.declare_querier(key, allowed_destination=zenoh.Locality.REMOTE)
         try:
             if not _poll_until(lambda: _is_matching(probe.matching_status), timeout_s):
@@ -313,8 +322,13 @@ class ZenohTransport:
         for reply in self._session.liveliness().get(
             self.keys.liveliness_pattern(), timeout=timeout_s
         ):
-            if reply.ok is not None:
-                agents.add(self.keys.agent_of(str(reply.ok.key_expr)))
+            if reply.ok is None:
+                continue
+            key = str(reply.ok.key_expr)
+            try:
+                agents.add(self.keys.agent_of(key))
+            except KeyExprError as exc:
+                self._reject(key, _RejectionError(f"liveliness token: {exc}", _UNKNOWN_SENDER))
         return frozenset(agents)
 
     # --- peers --------------------------------------------------------------------------------
@@ -442,9 +456,14 @@ class ZenohTransport:
     ) -> Declaration:
         with self._lock:
             self._check_open()
-            declaration = Declaration(what, declare())
+            declaration = Declaration(what, declare(), self._forget)
             self._declarations.append(declaration)
         return declaration
+
+    def _forget(self, declaration: Declaration) -> None:
+        with self._lock:
+            if declaration in self._declarations:
+                self._declarations.remove(declaration)
 
     def _serve(
         self, key: str, respond: Callable[[bytes], tuple[str, bytes]], who: str

@@ -57,10 +57,12 @@ END_COLOUR = "#111111"
 FORMATS = ("png", "svg")
 DPI = 130
 
+# Marker sizes for the library's 16 m x 10 m room; other rooms scale them by their diagonal.
 ARROW_SPACING_M = 2.0
 ARROW_LENGTH_M = 0.34
 ARROW_WIDTH_M = 0.26
 VIEW_CONE_RANGE_M = 0.9
+_REFERENCE_DIAGONAL_M = math.hypot(16.0, 10.0)
 
 # Timeline rows of the library domain: task lanes first, navigation next to the observations
 # that suspend it. Behaviors of other domains get rows of their own after these.
@@ -237,9 +239,10 @@ def _new_figure(width_in: float, height_in: float) -> Figure:
 
 
 def direction_arrows(
-    xy: npt.NDArray[np.float64], *, spacing_m: float = ARROW_SPACING_M
+    xy: npt.NDArray[np.float64], *, spacing_m: float = ARROW_SPACING_M, scale: float = 1.0
 ) -> list[npt.NDArray[np.float64]]:
-    """Small triangles pointing along a polyline, one every `spacing_m` of path length."""
+    """Small triangles pointing along a polyline, one every `spacing_m` of path length, each
+    `scale` times the default size."""
     if len(xy) < 2:
         return []
     deltas = np.diff(xy, axis=0)
@@ -255,9 +258,9 @@ def direction_arrows(
         unit = deltas[i] / lengths[i]
         normal = np.array([-unit[1], unit[0]])
         centre = xy[i] + unit * (target - cumulative[i])
-        tip = centre + unit * (0.6 * ARROW_LENGTH_M)
-        base = centre - unit * (0.4 * ARROW_LENGTH_M)
-        half = normal * (ARROW_WIDTH_M / 2.0)
+        tip = centre + unit * (0.6 * ARROW_LENGTH_M * scale)
+        base = centre - unit * (0.4 * ARROW_LENGTH_M * scale)
+        half = normal * (ARROW_WIDTH_M * scale / 2.0)
         triangles.append(np.array([tip, base + half, base - half]))
     return triangles
 
@@ -275,33 +278,36 @@ _SECTOR_MARKER = [tuple(v) for v in view_sector(0.0, 0.0, math.pi / 2.0, math.ra
 
 
 def _draw_trajectory(
-    ax: Axes, record: RunRecord, view: TraceView, fov_rad: float, *, with_scans: bool = True
+    ax: Axes, record: RunRecord, view: TraceView, fov_rad: float, scale: float
 ) -> None:
+    """The path with heading arrows, a view sector at every scan, and the end marker."""
     xy = np.array([(p[1], p[2]) for p in record.trajectory], dtype=float).reshape(-1, 2)
     if len(xy) == 0:
         return
     ax.plot(xy[:, 0], xy[:, 1], color=PATH_COLOUR, lw=1.4, zorder=5, solid_joinstyle="round")
-    arrows = direction_arrows(xy)
+    arrows = direction_arrows(xy, spacing_m=ARROW_SPACING_M * scale, scale=scale)
     if arrows:
         ax.add_collection(
             PolyCollection(arrows, facecolors=PATH_COLOUR, edgecolors="none", zorder=6)
         )
-    if with_scans:
-        for kind in ("verify", "search", "other"):
-            cones = [
-                view_sector(s.x_m, s.y_m, s.yaw_rad, fov_rad) for s in view.scans if s.kind == kind
-            ]
-            if cones:
-                ax.add_collection(
-                    PolyCollection(
-                        cones,
-                        facecolors=KIND_COLOURS[kind],
-                        edgecolors=KIND_COLOURS[kind],
-                        linewidths=1.0,
-                        alpha=0.55,
-                        zorder=8,
-                    )
+    radius_m = VIEW_CONE_RANGE_M * scale
+    for kind in ("verify", "search", "other"):
+        sectors = [
+            view_sector(s.x_m, s.y_m, s.yaw_rad, fov_rad, radius_m)
+            for s in view.scans
+            if s.kind == kind
+        ]
+        if sectors:
+            ax.add_collection(
+                PolyCollection(
+                    sectors,
+                    facecolors=KIND_COLOURS[kind],
+                    edgecolors=KIND_COLOURS[kind],
+                    linewidths=1.0,
+                    alpha=0.55,
+                    zorder=8,
                 )
+            )
     ax.plot(
         xy[-1, 0], xy[-1, 1], marker="*", ms=13, color=END_COLOUR, mec="white", mew=0.8, zorder=9
     )
@@ -375,6 +381,8 @@ def trajectories_figure(
     floorplan = FloorPlan.from_scenario(scenario)  # one map for every panel
     book_places = initial_book_places(scenario)
     fov_rad = math.radians(scenario.camera.fov_deg)
+    diagonal_m = math.hypot(room.width_m, room.height_m)
+    scale = min(1.5, max(0.5, diagonal_m / _REFERENCE_DIAGONAL_M))
     axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel()
     scans_seen: set[str] = set()
     for ax, scheme in zip(axes, schemes, strict=False):
@@ -389,7 +397,7 @@ def trajectories_figure(
             show_access_poses=False,
             legend=False,
         )
-        _draw_trajectory(ax, rec, view, fov_rad)
+        _draw_trajectory(ax, rec, view, fov_rad, scale)
         ax.xaxis.set_major_locator(MultipleLocator(4.0))
         ax.yaxis.set_major_locator(MultipleLocator(2.0))
         m = rec.metrics

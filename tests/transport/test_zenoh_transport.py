@@ -25,6 +25,7 @@ from activeobs.transport.errors import (
     RemoteError,
     RequestTimeoutError,
     TransportClosedError,
+    TransportError,
 )
 from activeobs.transport.inbox import InboxQueue
 from activeobs.transport.zenoh_transport import ZenohTransport
@@ -335,7 +336,7 @@ def test_no_peer_is_a_clear_error() -> None:
 
 def test_a_listen_port_in_use_is_a_clear_error(pair: Pair) -> None:
     config = TransportConfig(listen=(f"tcp/127.0.0.1:{pair.port}",))
-    with pytest.raises(Exception, match=rf"cannot open a zenoh session .*127.0.0.1:{pair.port}"):
+    with pytest.raises(TransportError, match=rf"cannot open a zenoh session .*:{pair.port}"):
         ZenohTransport(config, SITE, ROBOT)
 
 
