@@ -8,13 +8,15 @@ the run with a report naming the agent and the message.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Protocol
 
 from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
-from activeobs.runtime.bus import InProcessBus
+from activeobs.runtime.bus import DeliveryError, InProcessBus, LivelockError
 from activeobs.runtime.messages import Envelope, RunFinished
 
 
@@ -24,6 +26,15 @@ class VirtualWorld(Protocol):
     def advance(self, until_s: float) -> object: ...
 
     def next_event_s(self) -> float | None: ...
+
+
+class AgentHookError(RuntimeError):
+    """An agent raised in start, tick, idle or stop: the run stops and names it."""
+
+    def __init__(self, agent: str, hook: str, cause: BaseException) -> None:
+        self.agent = agent
+        self.cause = cause
+        super().__init__(f"agent {agent!r} failed in {hook}: {type(cause).__name__}: {cause}")
 
 
 class RunStalledError(RuntimeError):
@@ -40,6 +51,16 @@ class RunOutcome:
     @property
     def success(self) -> bool:
         return self.finished is not None and self.finished.success
+
+
+@contextmanager
+def _naming(agent: Agent, hook: str) -> Iterator[None]:
+    try:
+        yield
+    except (DeliveryError, LivelockError, AgentHookError):
+        raise
+    except Exception as exc:
+        raise AgentHookError(agent.name, hook, exc) from exc
 
 
 class Runtime:
@@ -75,14 +96,16 @@ class Runtime:
         for agent in self._agents:
             agent.attach(self._bus, self._clock)
         for agent in self._agents:
-            agent.start()
+            with _naming(agent, "start"):
+                agent.start()
         self._settle()
         if isinstance(self._clock, WallClock):
             self._run_wall(self._clock)
         else:
             self._run_virtual(self._clock)
         for agent in self._agents:
-            agent.stop()
+            with _naming(agent, "stop"):
+                agent.stop()
         end = self._clock.now_s()
         if self._finished is None:
             return RunOutcome(None, end, self._bus.delivered, f"stopped at the limit {end:.0f} s")
@@ -122,17 +145,19 @@ class Runtime:
         """Tick (or idle) every agent in order. Agents in other processes are started first
         and completed in order, which gives the same messages as one after the other: agents
         share nothing, and what they publish is only queued."""
-        started = [
-            (a, a.begin_tick(now_s) if hook == "tick" else a.begin_idle(now_s))
-            for a in self._agents
-        ]
+        started = []
+        for agent in self._agents:
+            with _naming(agent, hook):
+                begun = agent.begin_tick(now_s) if hook == "tick" else agent.begin_idle(now_s)
+            started.append((agent, begun))
         for agent, done in started:
-            if done is not None:
-                done()
-            elif hook == "tick":
-                agent.tick(now_s)
-            else:
-                agent.idle(now_s)
+            with _naming(agent, hook):
+                if done is not None:
+                    done()
+                elif hook == "tick":
+                    agent.tick(now_s)
+                else:
+                    agent.idle(now_s)
 
     def _settle(self) -> None:
         self._bus.dispatch()
