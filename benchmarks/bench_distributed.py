@@ -15,7 +15,6 @@ from pathlib import Path
 
 from activeobs.distributed.launcher import launch_run
 from activeobs.experiments.run import RunContext, run_scenario
-from activeobs.planning.cache import CachingPlanner
 from activeobs.planning.engines import make_planner
 from activeobs.scenario import load_scenario
 
@@ -26,9 +25,7 @@ def main(repeats: int = 3) -> None:
     local = []
     for _ in range(repeats):
         # A cold plan memo, as in a freshly started task decision process.
-        cold = RunContext(
-            context.services, context.domain, CachingPlanner(make_planner("fast-downward"))
-        )
+        cold = RunContext(context.services, context.domain, make_planner("fast-downward"))
         t0 = time.perf_counter()
         art = run_scenario(scenario, "active", context=cold)
         local.append(time.perf_counter() - t0)

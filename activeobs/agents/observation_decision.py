@@ -50,7 +50,7 @@ class ObservationDecisionAgent(Agent):
         *,
         threshold: float,
         search_order: tuple[str, ...],
-        search_passes: int = 2,
+        search_passes: int = 3,
         name: str = "observation_decision",
     ) -> None:
         super().__init__(name)
@@ -226,6 +226,7 @@ class ObservationDecisionAgent(Agent):
                     step_id or existing.for_step,
                     True,
                     reason,
+                    existing.trust_negatives,
                 )
                 self._pending[key] = goal
                 self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
@@ -237,8 +238,16 @@ class ObservationDecisionAgent(Agent):
         else:
             places = self._search_order
             target_fact = Fact("on", (target.args[0], "?"))
+        repeated = self._passes.get(target_fact.args[0], 0) > 0
         goal = ObservationGoal(
-            f"{kind}-{self._count}", kind, target_fact, places, step_id, blocking, reason
+            f"{kind}-{self._count}",
+            kind,
+            target_fact,
+            places,
+            step_id,
+            blocking,
+            reason,
+            trust_negatives=not repeated,
         )
         self._pending[key] = goal
         self._created_at_s[goal.obs_id] = self.now_s()

@@ -185,9 +185,8 @@ class ObservationExecAgent(Agent):
         for place in goal.places:
             if place in scanned:
                 continue
-            if self._scheme.uses_negative_knowledge and self._view.known_absent(
-                Fact("on", (book, place)), now, self._threshold
-            ):
+            trusted = self._scheme.uses_negative_knowledge and goal.trust_negatives
+            if trusted and self._view.known_absent(Fact("on", (book, place)), now, self._threshold):
                 continue
             places.append(place)
         return places

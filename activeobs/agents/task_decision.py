@@ -15,6 +15,7 @@ from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domains.library import LibraryDomain, PlanningState
 from activeobs.knowledge.decay import DecayModel
+from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlanStatus
 from activeobs.robot.skills import NavigateGoal
@@ -24,6 +25,7 @@ from activeobs.runtime.messages import (
     BridgedFeedback,
     BridgedResult,
     KnowledgeDelta,
+    ObservationNeed,
     ObservationOutcome,
     RunFinished,
     StepState,
@@ -48,10 +50,12 @@ class TaskDecisionAgent(Agent):
         tasks: tuple[tuple[str, str], ...],
         start_pose: Pose2D,
         planner_timeout_s: float = 10.0,
+        memo: PlanMemo | None = None,
         name: str = "task_decision",
     ) -> None:
         super().__init__(name)
         self._domain = domain
+        self._memo = memo
         self._scheme = scheme
         self._planner = planner
         self._view = KnowledgeView(decay)
@@ -69,6 +73,7 @@ class TaskDecisionAgent(Agent):
         self._plans = 0
         self._finished = False
         self._holding_back = False
+        self._asked: set[str] = set()  # books whose search this agent asked for while holding
         self.planning_times_s: list[float] = []
 
     def on_start(self) -> None:
@@ -160,13 +165,23 @@ class TaskDecisionAgent(Agent):
                 b for b in self._goals if b != self._holding and self._view.place_of(b) is None
             ]
             if missing:
-                # Hold the plan: the search for the missing book goes first.
+                # Hold the plan: the search for the missing book goes first. Ask for it, in
+                # case no failed behavior did (a scan elsewhere may have shown it gone).
                 self._replan_reasons.extend(reasons)
                 if not self._holding_back:
                     self._holding_back = True
                     self.decide("hold the plan", f"{', '.join(missing)} must be found first")
+                for book in missing:
+                    if book in self._asked:
+                        continue
+                    self._asked.add(book)
+                    hold = TaskStep(f"hold-{self._plans}-{book}", "hold", (book,), missing=(book,))
+                    self.publish(
+                        topics.OBSERVATION_NEED, ObservationNeed(hold, None, book, False, now_s)
+                    )
                 return
         self._holding_back = False
+        self._asked.clear()
         self._plan("; ".join(reasons))
 
     def _state(self) -> PlanningState:
@@ -218,9 +233,19 @@ class TaskDecisionAgent(Agent):
         def cost(a: str, b: str) -> float:
             return self._travel(a, b, pose)
 
-        result, steps = self._domain.plan(
-            state, cost, self._planner, timeout_s=self._timeout_s, plan_id=plan_id
-        )
+        if self._memo is not None:
+            result, steps = self._memo.plan(
+                self._domain,
+                state,
+                cost,
+                self._planner,
+                timeout_s=self._timeout_s,
+                plan_id=plan_id,
+            )
+        else:
+            result, steps = self._domain.plan(
+                state, cost, self._planner, timeout_s=self._timeout_s, plan_id=plan_id
+            )
         self.planning_times_s.append(result.planning_time_s)
         if result.status is not PlanStatus.SOLVED:
             self._finish(False, f"planning failed ({result.status}): {result.message}")

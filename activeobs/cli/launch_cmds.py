@@ -27,6 +27,14 @@ def launch(
         Path | None, typer.Option(help="Spec, logs and the knowledge store; default: a temp dir.")
     ] = None,
     trace: Annotated[Path | None, typer.Option(help="Write the run trace here.")] = None,
+    endpoint: Annotated[
+        str | None,
+        typer.Option(help="Where to listen, e.g. tcp/0.0.0.0:7447; default: loopback only."),
+    ] = None,
+    external: Annotated[
+        str,
+        typer.Option(help="Agents started elsewhere with `activeobs agent` (comma-separated)."),
+    ] = "",
 ) -> None:
     """Run the simulator and each agent in its own process, connected over Zenoh."""
     from activeobs.experiments.run import run_scenario
@@ -40,7 +48,15 @@ def launch(
             from activeobs.distributed.launcher import launch_run
 
             folder = workdir or Path(tempfile.mkdtemp(prefix="activeobs-launch-"))
-            artifacts, launched = launch_run(loaded, scheme, workdir=folder, seed=seed)
+            others = frozenset(n.strip() for n in external.split(",") if n.strip())
+            if others:
+                typer.echo(
+                    f"waiting for {', '.join(sorted(others))}: run on their host "
+                    f"`activeobs agent --spec {folder}/spec.json --agent NAME`"
+                )
+            artifacts, launched = launch_run(
+                loaded, scheme, workdir=folder, seed=seed, endpoint=endpoint, external=others
+            )
             restarts = launched.restarts
             typer.echo(f"{len(launched.processes)} agent processes; logs in {folder}/logs")
     if trace is not None:

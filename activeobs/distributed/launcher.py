@@ -45,6 +45,7 @@ class AgentProcess:
     log_path: Path
     process: subprocess.Popen[bytes] | None = None
     starts: int = 0
+    external: bool = False  # started by someone else, maybe on another host
 
     def start(self) -> None:
         log = self.log_path.open("ab")
@@ -128,7 +129,7 @@ class SupervisedChannel:
                     return waiter()
                 except HostUnavailableError:
                     proc = self._launch.processes[self._name]
-                    if proc.alive() and self._name not in self._launch.gone:
+                    if proc.external or (proc.alive() and self._name not in self._launch.gone):
                         raise
                     self._restart(proc)
                     waiter = self._inner.begin(data)  # the same call again
@@ -155,7 +156,11 @@ def wait_alive(
         missing = names - seen
         if not missing:
             return
-        dead = [n for n in missing if not launch.processes[n].alive()]
+        dead = [
+            n
+            for n in missing
+            if not launch.processes[n].external and not launch.processes[n].alive()
+        ]
         if dead:
             log = launch.processes[dead[0]].log_path
             tail = log.read_text(errors="replace")[-1500:] if log.is_file() else ""
@@ -175,9 +180,16 @@ def launch_run(
     seed: int | None = None,
     call_timeout_s: float = 20.0,
     before_call: Callable[[Launch, str, int], None] | None = None,
+    endpoint: str | None = None,
+    external: frozenset[str] = frozenset(),
+    wait_external_s: float = 300.0,
 ) -> tuple[RunArtifacts, Launch]:
-    """Run `scheme` with each agent in its own process. `before_call(launch, agent, n)` is a
-    hook for fault-injection tests."""
+    """Run `scheme` with each agent in its own process.
+
+    `endpoint` is where this process listens (default: a free port on 127.0.0.1). Agents named
+    in `external` are not started here: someone runs `activeobs agent --spec SPEC --agent NAME`
+    for them, on this host or another that reaches `endpoint`; the launcher waits for them.
+    `before_call(launch, agent, n)` is a hook for fault-injection tests."""
     import zenoh
 
     if scheme == "oracle":
@@ -188,7 +200,7 @@ def launch_run(
         scenario_json=scenario.model_dump_json(by_alias=True),
         scheme=scheme,
         seed=scenario.seed if seed is None else seed,
-        endpoint=f"tcp/127.0.0.1:{free_port()}",
+        endpoint=endpoint or f"tcp/127.0.0.1:{free_port()}",
         store_dir=str(workdir / "store"),
     )
     spec_path = workdir / "spec.json"
@@ -221,7 +233,10 @@ def launch_run(
                 ]
                 proc = AgentProcess(agent.name, command, workdir / "logs" / f"{agent.name}.log")
                 launch.processes[agent.name] = proc
-                proc.start()
+                if agent.name in external:
+                    proc.external = True
+                else:
+                    proc.start()
                 hook = None
                 if before_call is not None:
                     hook = lambda name, n: before_call(launch, name, n)  # noqa: E731
@@ -233,7 +248,12 @@ def launch_run(
                         ),
                     )
                 )
-            wait_alive(session, launch, set(launch.processes), timeout_s=120.0)
+            wait_alive(
+                session,
+                launch,
+                set(launch.processes),
+                timeout_s=wait_external_s if external else 120.0,
+            )
             marks.append(time.monotonic())
             return out
 

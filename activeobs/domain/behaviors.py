@@ -50,3 +50,6 @@ class ObservationGoal(msgspec.Struct, frozen=True):
     for_step: str | None = None  # the task step whose precondition this serves
     blocking: bool = False  # the next task behavior cannot start until this is done
     reason: str = ""
+    # search: skip places where a recent observation says the object is not. A repeated
+    # search does not, since a noisy camera may have missed it there.
+    trust_negatives: bool = True

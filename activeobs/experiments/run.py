@@ -7,7 +7,7 @@ in-process bus, steps virtual time until the tasks are done, and returns the tra
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.agents.map_services import FloorPlanServices
@@ -23,7 +23,7 @@ from activeobs.domains.library import LibraryDomain
 from activeobs.experiments.metrics import RunMetrics, compute_metrics
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
-from activeobs.planning.cache import CachingPlanner
+from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner, make_planner
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
@@ -46,13 +46,14 @@ class RunContext:
     services: FloorPlanServices
     domain: LibraryDomain
     planner: TaskPlanner
+    memo: PlanMemo = field(default_factory=PlanMemo)
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, *, planner: str = "fast-downward") -> RunContext:
         return cls(
             FloorPlanServices.from_scenario(scenario),
             LibraryDomain.from_scenario(scenario),
-            CachingPlanner(make_planner(planner)),
+            make_planner(planner),
         )
 
 
@@ -121,6 +122,7 @@ def build_agents(
             services.place_travel_s,
             tasks=tasks,
             start_pose=services.floorplan.start_pose,
+            memo=context.memo,
         ),
         ObservationDecisionAgent(
             scheme,

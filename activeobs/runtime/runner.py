@@ -145,19 +145,25 @@ class Runtime:
         """Tick (or idle) every agent in order. Agents in other processes are started first
         and completed in order, which gives the same messages as one after the other: agents
         share nothing, and what they publish is only queued."""
-        started = []
-        for agent in self._agents:
-            with _naming(agent, hook):
+        current = self._agents[0]
+        try:
+            started = []
+            for agent in self._agents:
+                current = agent
                 begun = agent.begin_tick(now_s) if hook == "tick" else agent.begin_idle(now_s)
-            started.append((agent, begun))
-        for agent, done in started:
-            with _naming(agent, hook):
+                started.append((agent, begun))
+            for agent, done in started:
+                current = agent
                 if done is not None:
                     done()
                 elif hook == "tick":
                     agent.tick(now_s)
                 else:
                     agent.idle(now_s)
+        except (DeliveryError, LivelockError, AgentHookError):
+            raise
+        except Exception as exc:
+            raise AgentHookError(current.name, hook, exc) from exc
 
     def _settle(self) -> None:
         self._bus.dispatch()

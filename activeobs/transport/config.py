@@ -295,7 +295,12 @@ class TransportConfig(_Strict):
         file = self.auth.credentials_file
         if file is None or not file.is_file():
             return ""  # already reported
-        for line in file.read_text(encoding="utf-8").splitlines():
+        try:
+            text = file.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            problems.append(Problem(("auth", "credentials_file"), f"{file}: cannot read: {exc}"))
+            return ""
+        for line in text.splitlines():
             user, sep, password = line.strip().partition(":")
             if sep and user == self.auth.user:
                 return password
@@ -316,7 +321,10 @@ def _tls_problems(tls: TlsConfig, *, listens: bool) -> list[Problem]:
         problems.append(Problem(("tls", missing), "certificate and private_key go together"))
     elif tls.certificate is None and listens:
         problems.append(
-            Problem(("tls", "certificate"), "needed to listen on tls (with private_key)")
+            Problem(
+                ("tls", "certificate"),
+                "needed to listen on tls (with private_key); or set listen: [] to only connect",
+            )
         )
     elif tls.certificate is None and tls.mutual:
         problems.append(Problem(("tls", "certificate"), "mutual TLS needs this node's certificate"))

@@ -43,3 +43,51 @@ def test_killed_knowledge_agent_is_restarted_and_the_run_completes(
     assert distributed.metrics.success and distributed.metrics.deliveries == 3
     # The successor replayed the journal: nothing was lost, so nothing changed.
     assert distributed.trace == run_scenario(library_scenario, "active").trace
+
+
+def test_an_agent_started_by_hand_joins_the_run(library_scenario: Scenario, tmp_path: Path) -> None:
+    """As on a second host: the launcher waits; `activeobs agent` joins with the spec."""
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    spec = tmp_path / "spec.json"
+    joined: list[subprocess.Popen[bytes]] = []
+
+    def join_when_ready() -> None:
+        deadline = time.monotonic() + 60
+        while not spec.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        joined.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "activeobs.cli",
+                    "agent",
+                    "--spec",
+                    str(spec),
+                    "--agent",
+                    "observation_decision",
+                ],
+            )
+        )
+
+    helper = threading.Thread(target=join_when_ready)
+    helper.start()
+    try:
+        run, launch = launch_run(
+            library_scenario,
+            "active",
+            workdir=tmp_path,
+            external=frozenset({"observation_decision"}),
+            wait_external_s=90.0,
+        )
+    finally:
+        helper.join()
+    assert run.metrics.success
+    assert launch.processes["observation_decision"].starts == 0
+    assert run.trace == run_scenario(library_scenario, "active").trace
+    joined[0].wait(timeout=30)
+    assert joined[0].returncode == 0

@@ -90,7 +90,8 @@ def test_patterns_select_the_topics_the_bus_would(pair: Pair) -> None:
     for seq, topic in enumerate(sent):
         pair.listener.publish(topic, release(topic, "scheduler", seq))
     assert [everything.get(timeout_s=WAIT_S).topic for _ in sent] == sent
-    assert wait_until(lambda: len(prefix) == 2)
+    # Each subscription has its own order; nothing orders one against another.
+    assert wait_until(lambda: len(prefix) == 2 and len(exact) == 1)
     assert [e.topic for e in prefix.drain()] == sent[:2]
     assert [e.topic for e in exact.drain()] == sent[:1]
 
