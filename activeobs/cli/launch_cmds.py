@@ -35,6 +35,10 @@ def launch(
         str,
         typer.Option(help="Agents started elsewhere with `activeobs agent` (comma-separated)."),
     ] = "",
+    transport_config: Annotated[
+        Path | None,
+        typer.Option(help="Transport settings: TLS, authentication (docs/distributed.md)."),
+    ] = None,
 ) -> None:
     """Run the simulator and each agent in its own process, connected over Zenoh."""
     from activeobs.experiments.run import run_scenario
@@ -55,7 +59,13 @@ def launch(
                     f"`activeobs agent --spec {folder}/spec.json --agent NAME`"
                 )
             artifacts, launched = launch_run(
-                loaded, scheme, workdir=folder, seed=seed, endpoint=endpoint, external=others
+                loaded,
+                scheme,
+                workdir=folder,
+                seed=seed,
+                endpoint=endpoint,
+                external=others,
+                transport_file=transport_config,
             )
             restarts = launched.restarts
             typer.echo(f"{len(launched.processes)} agent processes; logs in {folder}/logs")
@@ -75,11 +85,15 @@ def launch(
 def agent(
     spec: Annotated[Path, typer.Option(help="The launch spec written by `launch`.")],
     name: Annotated[str, typer.Option("--agent", help="Which agent to run.")],
+    transport_config: Annotated[
+        Path | None, typer.Option(help="This host's transport settings (TLS, auth).")
+    ] = None,
 ) -> None:
     """Run one agent for a distributed run (for example on another host)."""
     from activeobs.distributed.agent_process import main
 
-    raise typer.Exit(code=main(["--spec", str(spec), "--agent", name]))
+    extra = ["--transport-config", str(transport_config)] if transport_config else []
+    raise typer.Exit(code=main(["--spec", str(spec), "--agent", name, *extra]))
 
 
 def register(app: typer.Typer) -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 import msgspec
 
 from activeobs.agents.knowledge import KnowledgeAgent
+from activeobs.core.errors import ActiveObsError
 from activeobs.distributed.spec import LaunchSpec, build_named_agent, zenoh_config
 from activeobs.knowledge.base import KnowledgeBase
 from activeobs.knowledge.decay import ExponentialDecay
@@ -40,13 +41,13 @@ def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
     return DurableKnowledgeHost.open(rebuild, store, decay)
 
 
-def serve(spec: LaunchSpec, agent_name: str) -> int:
+def serve(spec: LaunchSpec, agent_name: str, transport_file: str = "") -> int:
     import zenoh
 
     from activeobs.transport.hosting import ZenohHostServer
 
     host = make_host(spec, agent_name)
-    session = zenoh.open(zenoh_config(spec, listen=False))
+    session = zenoh.open(zenoh_config(spec, listen=False, transport_file=transport_file))
     server = ZenohHostServer(session, spec.site, spec.robot, host)
     parent = os.getppid()
     done = threading.Event()
@@ -66,13 +67,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--spec", required=True, type=Path, help="launch spec (JSON)")
     parser.add_argument("--agent", required=True, help="name of the agent to run")
+    parser.add_argument("--transport-config", default="", help="this host's transport config")
     args = parser.parse_args(argv)
     try:
         spec = msgspec.json.decode(args.spec.read_bytes(), type=LaunchSpec)
     except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
         print(f"{args.spec}: not a launch spec: {exc}", file=sys.stderr)
         return 2
-    return serve(spec, args.agent)
+    try:
+        return serve(spec, args.agent, args.transport_config)
+    except ActiveObsError as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -183,6 +183,7 @@ def launch_run(
     endpoint: str | None = None,
     external: frozenset[str] = frozenset(),
     wait_external_s: float = 300.0,
+    transport_file: Path | None = None,
 ) -> tuple[RunArtifacts, Launch]:
     """Run `scheme` with each agent in its own process.
 
@@ -202,6 +203,7 @@ def launch_run(
         seed=scenario.seed if seed is None else seed,
         endpoint=endpoint or f"tcp/127.0.0.1:{free_port()}",
         store_dir=str(workdir / "store"),
+        transport_file=str(transport_file.resolve()) if transport_file is not None else "",
     )
     spec_path = workdir / "spec.json"
     spec_path.write_bytes(msgspec.json.encode(spec))

@@ -15,7 +15,7 @@ from activeobs.schemes.registry import get_scheme
 from activeobs.sim.registry import make
 
 if TYPE_CHECKING:
-    import zenoh
+    import zenoh  # only distributed runs need it
 
 
 class LaunchSpec(msgspec.Struct, frozen=True):
@@ -27,6 +27,7 @@ class LaunchSpec(msgspec.Struct, frozen=True):
     endpoint: str = "tcp/127.0.0.1:7447"  # where the runtime's process listens
     store_dir: str = "."
     exit_with_parent: bool = True
+    transport_file: str = ""  # a transport config (TLS, auth); empty: plain loopback TCP
 
     def scenario(self) -> Scenario:
         return _scenario(self.scenario_json)
@@ -54,13 +55,14 @@ def build_named_agent(spec: LaunchSpec, name: str) -> Agent:
     return agents[name]
 
 
-def zenoh_config(spec: LaunchSpec, *, listen: bool) -> zenoh.Config:
-    """Peer mode, multicast scouting off, loopback unless the endpoint says otherwise."""
-    import zenoh  # only distributed runs need it
+def zenoh_config(spec: LaunchSpec, *, listen: bool, transport_file: str = "") -> zenoh.Config:
+    """The launcher listens on the spec's endpoint, agents connect to it; everything else
+    (TLS, authentication, scouting) comes from the transport config file, if any."""
+    from activeobs.transport.config import TransportConfig, load_transport_config
 
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    key = "listen/endpoints" if listen else "connect/endpoints"
-    conf.insert_json5(key, f'["{spec.endpoint}"]')
-    return conf
+    path = transport_file or spec.transport_file
+    base = load_transport_config(path) if path else TransportConfig()
+    fields = {name: getattr(base, name) for name in type(base).model_fields}
+    fields["listen"] = (spec.endpoint,) if listen else ()
+    fields["connect"] = () if listen else (spec.endpoint,)
+    return TransportConfig.model_validate(fields).to_zenoh()

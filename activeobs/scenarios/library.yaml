@@ -48,7 +48,7 @@ durations:
   fetch_s: 25.0
   fetch_failed_s: 20.0
   place_s: 12.0
-  jitter_fraction: 0.0
+  jitter_fraction: 0.05
 
 # Table 2 of the paper: maximum execution time per behavior (null: unbounded).
 limits:

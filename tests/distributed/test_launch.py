@@ -91,3 +91,72 @@ def test_an_agent_started_by_hand_joins_the_run(library_scenario: Scenario, tmp_
     assert run.trace == run_scenario(library_scenario, "active").trace
     joined[0].wait(timeout=30)
     assert joined[0].returncode == 0
+
+
+def _auth_files(folder: Path, password: str) -> Path:
+    users = folder / "users.txt"
+    users.write_text("robot:right-password\n")
+    users.chmod(0o600)
+    config = folder / f"transport-{password}.yaml"
+    config.write_text(f"auth: {{user: robot, password: {password}, credentials_file: {users}}}\n")
+    return config
+
+
+def test_a_launch_with_authentication_runs(library_scenario: Scenario, tmp_path: Path) -> None:
+    config = _auth_files(tmp_path, "right-password")
+    run, _ = launch_run(library_scenario, "active", workdir=tmp_path / "run", transport_file=config)
+    assert run.metrics.success
+
+
+def test_an_agent_with_a_wrong_password_is_refused(
+    library_scenario: Scenario, tmp_path: Path
+) -> None:
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from activeobs.core.errors import ActiveObsError
+
+    good = _auth_files(tmp_path, "right-password")
+    bad = _auth_files(tmp_path, "wrong-password")
+    spec = tmp_path / "run" / "spec.json"
+    intruder: list[subprocess.Popen[bytes]] = []
+
+    def join_with_wrong_password() -> None:
+        deadline = time.monotonic() + 60
+        while not spec.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        intruder.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "activeobs.distributed.agent_process",
+                    "--spec",
+                    str(spec),
+                    "--agent",
+                    "observation_decision",
+                    "--transport-config",
+                    str(bad),
+                ],
+            )
+        )
+
+    helper = threading.Thread(target=join_with_wrong_password)
+    helper.start()
+    try:
+        with pytest.raises(ActiveObsError, match="not reachable.*observation_decision"):
+            launch_run(
+                library_scenario,
+                "active",
+                workdir=tmp_path / "run",
+                transport_file=good,
+                external=frozenset({"observation_decision"}),
+                wait_external_s=8.0,
+            )
+    finally:
+        helper.join()
+        for proc in intruder:
+            proc.kill()
+            proc.wait(timeout=10)
