@@ -146,7 +146,7 @@ def test_an_agent_with_a_wrong_password_is_refused(
     helper = threading.Thread(target=join_with_wrong_password)
     helper.start()
     try:
-        with pytest.raises(ActiveObsError, match="not reachable.*observation_decision"):
+        with pytest.raises(ActiveObsError, match=r"not reachable.*observation_decision"):
             launch_run(
                 library_scenario,
                 "active",
