@@ -34,6 +34,13 @@ def make_variant() -> Callable[..., Scenario]:
     return variant
 
 
+@pytest.fixture(scope="session")
+def library_scenario(library_scenario: Scenario) -> Scenario:
+    """The default library without its duration jitter: these tests check exact durations.
+    (Jitter has tests of its own, which switch it on explicitly.)"""
+    return variant(library_scenario, durations={"jitter_fraction": 0.0})
+
+
 def run_goal(sim: LibrarySim, goal: SkillGoal) -> SkillResult:
     """Send `goal` and step exactly to each next event until its result arrives."""
     goal_id = sim.send_goal(goal)
