@@ -20,7 +20,7 @@ import msgspec
 
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.core.errors import ActiveObsError
-from activeobs.distributed.spec import LaunchSpec, build_named_agent, zenoh_config
+from activeobs.distributed.spec import LaunchSpec, build_named_agent, transport_config
 from activeobs.knowledge.base import KnowledgeBase
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.knowledge.store import KnowledgeStore
@@ -42,12 +42,10 @@ def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
 
 
 def serve(spec: LaunchSpec, agent_name: str, transport_file: str = "") -> int:
-    import zenoh
-
-    from activeobs.transport.hosting import ZenohHostServer
+    from activeobs.transport.hosting import ZenohHostServer, open_session
 
     host = make_host(spec, agent_name)
-    session = zenoh.open(zenoh_config(spec, listen=False, transport_file=transport_file))
+    session = open_session(transport_config(spec, listen=False, transport_file=transport_file))
     server = ZenohHostServer(session, spec.site, spec.robot, host)
     parent = os.getppid()
     done = threading.Event()

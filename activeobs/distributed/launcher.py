@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import msgspec
 
 from activeobs.core.errors import ActiveObsError
-from activeobs.distributed.spec import LaunchSpec, zenoh_config
+from activeobs.distributed.spec import LaunchSpec, transport_config
 from activeobs.experiments.run import RunArtifacts, run_scenario
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.remote import RemoteAgent
@@ -191,7 +191,7 @@ def launch_run(
     in `external` are not started here: someone runs `activeobs agent --spec SPEC --agent NAME`
     for them, on this host or another that reaches `endpoint`; the launcher waits for them.
     `before_call(launch, agent, n)` is a hook for fault-injection tests."""
-    import zenoh
+    from activeobs.transport.hosting import LivelinessWatch, open_session
 
     if scheme == "oracle":
         raise ActiveObsError("the oracle reads ground truth: it runs in-process only")
@@ -208,14 +208,8 @@ def launch_run(
     spec_path = workdir / "spec.json"
     spec_path.write_bytes(msgspec.json.encode(spec))
     launch = Launch(spec, workdir)
-    session = zenoh.open(zenoh_config(spec, listen=True))
-    prefix = f"activeobs/{spec.site}/{spec.robot}/alive/"
-
-    def on_liveliness(sample: zenoh.Sample) -> None:
-        if sample.kind == zenoh.SampleKind.DELETE:
-            launch.gone.add(str(sample.key_expr).removeprefix(prefix))
-
-    watcher = session.liveliness().declare_subscriber(prefix + "*", on_liveliness)
+    session = open_session(transport_config(spec, listen=True))
+    watcher = LivelinessWatch(session, spec.site, spec.robot, launch.gone.add)
     try:
 
         def host(agents: list[Agent]) -> list[Agent]:
@@ -267,5 +261,5 @@ def launch_run(
     finally:
         for proc in launch.processes.values():
             proc.stop()
-        watcher.undeclare()
+        watcher.close()
         session.close()

@@ -15,7 +15,7 @@ from activeobs.schemes.registry import get_scheme
 from activeobs.sim.registry import make
 
 if TYPE_CHECKING:
-    import zenoh  # only distributed runs need it
+    from activeobs.transport.config import TransportConfig
 
 
 class LaunchSpec(msgspec.Struct, frozen=True):
@@ -55,7 +55,9 @@ def build_named_agent(spec: LaunchSpec, name: str) -> Agent:
     return agents[name]
 
 
-def zenoh_config(spec: LaunchSpec, *, listen: bool, transport_file: str = "") -> zenoh.Config:
+def transport_config(
+    spec: LaunchSpec, *, listen: bool, transport_file: str = ""
+) -> TransportConfig:
     """The launcher listens on the spec's endpoint, agents connect to it; everything else
     (TLS, authentication, scouting) comes from the transport config file, if any."""
     from activeobs.transport.config import TransportConfig, load_transport_config
@@ -65,4 +67,4 @@ def zenoh_config(spec: LaunchSpec, *, listen: bool, transport_file: str = "") ->
     fields = {name: getattr(base, name) for name in type(base).model_fields}
     fields["listen"] = (spec.endpoint,) if listen else ()
     fields["connect"] = () if listen else (spec.endpoint,)
-    return TransportConfig.model_validate(fields).to_zenoh()
+    return TransportConfig.model_validate(fields)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import zenoh
 
 from activeobs.runtime.remote import AgentHost
+from activeobs.transport.config import TransportConfig
 
 HOST = "host"
 ALIVE = "alive"
@@ -99,3 +100,25 @@ def alive_agents(session: zenoh.Session, site: str, robot: str, timeout_s: float
         if reply.ok is not None:
             names.add(str(reply.ok.key_expr).removeprefix(prefix))
     return names
+
+
+def open_session(config: TransportConfig) -> zenoh.Session:
+    return zenoh.open(config.to_zenoh())
+
+
+class LivelinessWatch:
+    """Calls `on_gone(agent)` when an agent's liveliness token disappears."""
+
+    def __init__(
+        self, session: zenoh.Session, site: str, robot: str, on_gone: Callable[[str], None]
+    ) -> None:
+        prefix = f"activeobs/{site}/{robot}/{ALIVE}/"
+
+        def changed(sample: zenoh.Sample) -> None:
+            if sample.kind == zenoh.SampleKind.DELETE:
+                on_gone(str(sample.key_expr).removeprefix(prefix))
+
+        self._subscriber = session.liveliness().declare_subscriber(prefix + "*", changed)
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
