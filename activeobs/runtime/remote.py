@@ -270,12 +270,12 @@ class RemoteAgent(Agent):
 
         def finish() -> HostReply:
             reply = decode_reply(waiter())
+            if reply.error:
+                raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
             if reply.call_id != request.call_id:
                 raise RemoteAgentError(
                     f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
                 )
-            if reply.error:
-                raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
             return reply
 
         return finish

@@ -7,13 +7,17 @@ the one reply. Calls are sequential, so a host never runs two at once.
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Callable
 
 import zenoh
 
-from activeobs.runtime.remote import AgentHost
+from activeobs.runtime.messages import MessageError
+from activeobs.runtime.remote import AgentHost, HostReply, encode_reply
 from activeobs.transport.config import TransportConfig
+
+_LOG = logging.getLogger(__name__)
 
 HOST = "host"
 ALIVE = "alive"
@@ -52,10 +56,16 @@ class ZenohHostServer:
 
     def _answer(self, query: zenoh.Query) -> None:
         payload = query.payload
-        if payload is None:
-            return
-        with self._lock:
-            reply = self._host.handle_bytes(payload.to_bytes())
+        data = b"" if payload is None else payload.to_bytes()
+        try:
+            with self._lock:
+                reply = self._host.handle_bytes(data)
+        except MessageError as exc:
+            # Malformed or from another version: say so to the caller, keep serving.
+            _LOG.error("rejected a call on %s: %s", query.key_expr, exc)
+            reply = encode_reply(
+                HostReply(-1, self._host.agent.name, error=f"rejected by the host: {exc}")
+            )
         query.reply(query.key_expr, reply)
 
     def close(self) -> None:

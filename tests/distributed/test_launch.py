@@ -160,3 +160,41 @@ def test_an_agent_with_a_wrong_password_is_refused(
         for proc in intruder:
             proc.kill()
             proc.wait(timeout=10)
+
+
+def test_a_host_rejects_garbage_and_keeps_serving() -> None:
+    import time
+
+    from activeobs.distributed.launcher import free_port
+    from activeobs.runtime.agent import Agent
+    from activeobs.runtime.remote import AgentHost, HostRequest, decode_reply, encode_request
+    from activeobs.transport.config import TransportConfig
+    from activeobs.transport.hosting import (
+        HostUnavailableError,
+        ZenohHostChannel,
+        ZenohHostServer,
+        open_session,
+    )
+
+    port = free_port()
+    server_session = open_session(TransportConfig(listen=(f"tcp/127.0.0.1:{port}",)))
+    client_session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    server = ZenohHostServer(server_session, "site", "robot", AgentHost(Agent("probe")))
+    channel = ZenohHostChannel(client_session, "site", "robot", "probe", timeout_s=1.0)
+    try:
+        deadline = time.monotonic() + 10.0
+        while True:  # until the two sessions have found each other
+            try:
+                rejected = decode_reply(channel.call(b"\x00not a request"))
+                break
+            except HostUnavailableError:
+                if time.monotonic() > deadline:
+                    raise
+        assert rejected.error.startswith("rejected by the host")
+        ok = decode_reply(channel.call(encode_request(HostRequest(1, "start", 0.0))))
+        assert ok.error == ""
+        assert ok.call_id == 1
+    finally:
+        server.close()
+        client_session.close()
+        server_session.close()
