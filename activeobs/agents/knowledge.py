@@ -7,6 +7,8 @@ threshold (the input of Algorithm 3). Nobody else writes knowledge.
 
 from __future__ import annotations
 
+import math
+
 from activeobs.domain.facts import Fact
 from activeobs.knowledge.base import ChangeKind, KnowledgeBase, KnowledgeChange, Source
 from activeobs.runtime import topics
@@ -61,6 +63,10 @@ class KnowledgeAgent(Agent):
     def on_start(self) -> None:
         self.on_payload(topics.KNOWLEDGE_UPDATE, KnowledgeUpdate, self._on_update)
         self.publish(topics.KNOWLEDGE_DELTA, self._snapshot())
+
+    def next_tick_s(self) -> float | None:
+        crossing = self._kb.next_crossing_s(self._threshold)
+        return math.inf if crossing is None else crossing
 
     def on_tick(self, now_s: float) -> None:
         for fact in self._kb.due_crossings(now_s, self._threshold):

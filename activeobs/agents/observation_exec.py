@@ -191,6 +191,9 @@ class ObservationExecAgent(Agent):
             places.append(place)
         return places
 
+    def wants_idle(self) -> bool:
+        return bool(self._pending) and self._run is None and self._request is None
+
     def on_idle(self, now_s: float) -> None:
         if (
             self._run is not None

@@ -16,6 +16,7 @@ soon as the way back to the goal would no longer fit.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from activeobs.agents.map_services import MapServices
@@ -251,6 +252,10 @@ class SchedulerAgent(Agent):
 
     def _on_result(self, msg: BridgedResult) -> None:
         self._pose = msg.result.pose
+
+    def next_tick_s(self) -> float | None:
+        # The deadline watch runs only while an observation holds a suspended behavior.
+        return None if self._grant is not None else math.inf
 
     def on_tick(self, now_s: float) -> None:
         grant = self._grant

@@ -152,6 +152,9 @@ class TaskDecisionAgent(Agent):
 
     # --- planning -----------------------------------------------------------------------------
 
+    def wants_idle(self) -> bool:
+        return not self._finished and bool(self._replan_reasons)
+
     def on_idle(self, now_s: float) -> None:
         if self._finished or not self._replan_reasons:
             return

@@ -290,6 +290,16 @@ class KnowledgeBase:
                 due.append(fact)
         return due
 
+    def next_crossing_s(self, threshold: float) -> float | None:
+        """No belief falls below `threshold` before this time (None: none ever will). May be
+        early, never late: a caller may skip `due_crossings` until then."""
+        heap = self._heaps.get(threshold)
+        if heap is None:
+            heap = self._heaps[threshold] = []
+            for belief in self._positive.values():
+                self._schedule(heap, belief, threshold)
+        return heap[0][0] if heap else None
+
     def _schedule(self, heap: list[_Entry], belief: Belief, threshold: float) -> None:
         crossing_s = self._crossing(belief, threshold)
         if crossing_s is None:

@@ -44,6 +44,17 @@ class Agent:
     def idle(self, now_s: float) -> None:
         self.on_idle(now_s)
 
+    # --- hints for agents in other processes: skipping a call that would do nothing ----------
+
+    def next_tick_s(self) -> float | None:
+        """Before this time `on_tick` does nothing (None: it may act at any tick). Must never
+        be late; the default says nothing."""
+        return None
+
+    def wants_idle(self) -> bool:
+        """False only when `on_idle` would do nothing now."""
+        return True
+
     def begin_tick(self, now_s: float) -> Callable[[], None] | None:
         """For agents in other processes: start the tick and return what completes it, so
         that several agents tick at once. None: tick synchronously."""

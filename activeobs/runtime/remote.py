@@ -55,6 +55,9 @@ class HostReply(msgspec.Struct, frozen=True):
     hooks: tuple[str, ...] = ()  # start: which of on_tick / on_idle the agent overrides
     outbox: tuple[OutItem, ...] = ()
     error: str = ""  # the agent raised: what, and on which call
+    # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle.
+    tick_at_s: float | None = None
+    wants_idle: bool = True
     schema_version: int = SCHEMA_VERSION
 
 
@@ -170,14 +173,27 @@ class AgentHost:
             return HostReply(
                 request.call_id, self.agent.name, error=f"{type(exc).__name__}: {exc} ({what})"
             )
+        tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
         if request.kind != "start":
-            return HostReply(request.call_id, self.agent.name, (), (), tuple(bus.outbox))
+            return HostReply(
+                request.call_id,
+                self.agent.name,
+                outbox=tuple(bus.outbox),
+                tick_at_s=tick_at_s,
+                wants_idle=wants_idle,
+            )
         kind = type(self.agent)
         hooks = tuple(
             h for h in ("on_tick", "on_idle") if getattr(kind, h) is not getattr(Agent, h)
         )
         return HostReply(
-            request.call_id, self.agent.name, tuple(bus.patterns), hooks, tuple(bus.outbox)
+            request.call_id,
+            self.agent.name,
+            tuple(bus.patterns),
+            hooks,
+            tuple(bus.outbox),
+            tick_at_s=tick_at_s,
+            wants_idle=wants_idle,
         )
 
     def _dispatch(self, request: HostRequest) -> None:
@@ -257,6 +273,8 @@ class RemoteAgent(Agent):
         self._channel = channel
         self._calls = 0
         self._hooks: frozenset[str] = frozenset()
+        self._tick_at_s: float | None = None
+        self._wants_idle = True
         self.calls_made = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
@@ -276,6 +294,8 @@ class RemoteAgent(Agent):
                 raise RemoteAgentError(
                     f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
                 )
+            self._tick_at_s = reply.tick_at_s
+            self._wants_idle = reply.wants_idle
             return reply
 
         return finish
@@ -334,6 +354,11 @@ class RemoteAgent(Agent):
 
     def _begin_hook(self, hook: str, kind: str) -> Callable[[], None] | None:
         if hook not in self._hooks:
+            return lambda: None
+        # The agent said, in its last reply, that this call would do nothing.
+        if hook == "on_tick" and self._tick_at_s is not None and self.now_s() < self._tick_at_s:
+            return lambda: None
+        if hook == "on_idle" and not self._wants_idle:
             return lambda: None
         waiter = self._begin(kind)
         return lambda: self._apply(waiter())

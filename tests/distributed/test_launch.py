@@ -28,7 +28,7 @@ def test_killed_knowledge_agent_is_restarted_and_the_run_completes(
     library_scenario: Scenario, tmp_path: Path
 ) -> None:
     def kill_knowledge(launch: Launch, agent: str, call: int) -> None:
-        if agent == "knowledge" and call == 60:
+        if agent == "knowledge" and call == 8:
             launch.processes["knowledge"].kill()
 
     distributed, launch = launch_run(

@@ -64,7 +64,7 @@ class CrashingChannel:
         return reply
 
 
-@pytest.mark.parametrize("crash_after", [3, 40, 150])
+@pytest.mark.parametrize("crash_after", [2, 6, 10])
 def test_killing_the_knowledge_agent_mid_run_loses_nothing(
     library_scenario: Scenario, tmp_path: Path, crash_after: int
 ) -> None:
