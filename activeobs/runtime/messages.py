@@ -6,7 +6,9 @@ another process and decoded back into the same value. Agents share nothing but t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from enum import StrEnum
+from typing import Protocol, TypeVar
 
 import msgspec
 
@@ -277,17 +279,32 @@ def encode(envelope: Envelope) -> bytes:
     return _ENCODER.encode(envelope)
 
 
-def decode(data: bytes) -> Envelope:
+class Versioned(Protocol):
+    @property
+    def schema_version(self) -> int: ...
+
+
+V = TypeVar("V", bound=Versioned)
+
+
+def decode_versioned(
+    decoder: msgspec.msgpack.Decoder[V], data: bytes, what: str, origin: Callable[[V], str]
+) -> V:
+    """Decode `data`, or raise MessageError saying what it is and, if known, where from."""
     try:
-        envelope = _DECODER.decode(data)
+        value = decoder.decode(data)
     except msgspec.DecodeError as exc:
-        raise MessageError(f"undecodable message: {exc}") from None
-    if envelope.schema_version != SCHEMA_VERSION:
+        raise MessageError(f"undecodable {what}: {exc}") from None
+    if value.schema_version != SCHEMA_VERSION:
         raise MessageError(
-            f"message from {envelope.sender} on {envelope.topic} has schema version "
-            f"{envelope.schema_version}, expected {SCHEMA_VERSION}"
+            f"{what} {origin(value)} has schema version {value.schema_version}, "
+            f"expected {SCHEMA_VERSION}"
         )
-    return envelope
+    return value
+
+
+def decode(data: bytes) -> Envelope:
+    return decode_versioned(_DECODER, data, "message", lambda e: f"from {e.sender} on {e.topic}")
 
 
 def to_json(value: object) -> bytes:

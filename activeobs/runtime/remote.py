@@ -21,7 +21,7 @@ import msgspec
 from activeobs.core.clock import VirtualClock
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import Handler, InProcessBus, topic_matches
-from activeobs.runtime.messages import SCHEMA_VERSION, Envelope, MessageError, Payload
+from activeobs.runtime.messages import SCHEMA_VERSION, Envelope, Payload, decode_versioned
 
 # --- the protocol -----------------------------------------------------------------------------
 
@@ -71,13 +71,7 @@ def encode_request(request: HostRequest) -> bytes:
 
 
 def decode_request(data: bytes) -> HostRequest:
-    try:
-        request = _REQUEST_DECODER.decode(data)
-    except msgspec.DecodeError as exc:
-        raise MessageError(f"undecodable host request: {exc}") from None
-    if request.schema_version != SCHEMA_VERSION:
-        raise MessageError(f"host request has schema version {request.schema_version}")
-    return request
+    return decode_versioned(_REQUEST_DECODER, data, "host request", lambda r: f"(call {r.call_id})")
 
 
 def encode_reply(reply: HostReply) -> bytes:
@@ -85,13 +79,7 @@ def encode_reply(reply: HostReply) -> bytes:
 
 
 def decode_reply(data: bytes) -> HostReply:
-    try:
-        reply = _REPLY_DECODER.decode(data)
-    except msgspec.DecodeError as exc:
-        raise MessageError(f"undecodable host reply: {exc}") from None
-    if reply.schema_version != SCHEMA_VERSION:
-        raise MessageError(f"reply from {reply.agent} has schema version {reply.schema_version}")
-    return reply
+    return decode_versioned(_REPLY_DECODER, data, "host reply", lambda r: f"from {r.agent}")
 
 
 class RemoteAgentError(RuntimeError):
