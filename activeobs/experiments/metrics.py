@@ -36,6 +36,7 @@ class RunMetrics(msgspec.Struct, frozen=True):
     messages: int
     steps: tuple[StepTime, ...]
     reason: str
+    outcome: str = "succeeded"  # an activeobs.runtime.outcome.Outcome value
 
 
 @dataclass
@@ -136,4 +137,5 @@ def compute_metrics(
         messages=messages,
         steps=tuple(steps),
         reason=finished["reason"] if finished else "did not finish",
+        outcome=(("succeeded" if finished["success"] else "failed") if finished else "capped"),
     )

@@ -65,12 +65,24 @@ class Furniture(_Model):
     occludes: Annotated[bool, Strict()] | None = Field(
         None, description="blocks the camera; default: shelves yes, tables no"
     )
+    slots: Annotated[int, Strict(), Field(ge=1, le=64)] | None = Field(
+        None, description="how many objects fit on it; default: shelves 5, tables 3"
+    )
+
+    @property
+    def capacity(self) -> int:
+        if self.slots is not None:
+            return self.slots
+        return DEFAULT_SLOTS[self.kind]
 
     @property
     def blocks_view(self) -> bool:
         if self.occludes is not None:
             return self.occludes
         return self.kind is FurnitureKind.SHELF
+
+
+DEFAULT_SLOTS = {FurnitureKind.SHELF: 5, FurnitureKind.TABLE: 3}
 
 
 class World(_Model):
@@ -115,6 +127,16 @@ class Durations(_Model):
     jitter_fraction: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
         0.0, description="each duration is scaled by a seeded uniform draw in [1-j, 1+j]"
     )
+
+
+class Faults(_Model):
+    """Skill faults the simulator injects, each a probability per attempt, from a seeded stream."""
+
+    navigation_abort: Probability = Field(
+        0.0, description="a navigation stops short of its goal and fails"
+    )
+    grasp_failure: Probability = Field(0.0, description="a fetch fails with the book in reach")
+    place_failure: Probability = Field(0.0, description="a place fails; the robot keeps the book")
 
 
 class Limits(_Model):
@@ -170,6 +192,10 @@ class StochasticReaders(_Model):
 class Readers(_Model):
     events: tuple[ReaderEvent, ...] = ()
     stochastic: StochasticReaders = StochasticReaders()
+    # Strict: a quoted "no" must not read as False.
+    spare_delivered: Annotated[bool, Strict()] = Field(
+        True, description="readers leave books the robot has delivered where they are"
+    )
 
 
 class Task(_Model):
@@ -194,6 +220,7 @@ class Scenario(_Model):
     robot: Robot
     camera: Camera = Camera()
     durations: Durations = Durations()
+    faults: Faults = Faults()
     limits: Limits = Limits()
     books: tuple[Book, ...]
     knowledge: Knowledge = Knowledge()

@@ -19,8 +19,6 @@ from activeobs.world.pose import Pose2D, heading
 
 XY = tuple[float, float]
 
-SHELF_SLOTS = 5
-TABLE_SLOTS = 3
 SLOT_INSET_M = 0.15
 
 _NORMALS: Mapping[Side, XY] = MappingProxyType(
@@ -125,14 +123,14 @@ def _make_place(item: Furniture, access_distance_m: float) -> Place:
     access_xy = (cx + normal[0] * reach_m, cy + normal[1] * reach_m)
     access_pose = Pose2D(access_xy[0], access_xy[1], heading(access_xy, (cx, cy)))
     if item.kind is FurnitureKind.SHELF:
-        slots = _slots_along(face_segment[0], face_segment[1], SHELF_SLOTS)
+        slots = _slots_along(face_segment[0], face_segment[1], item.capacity)
     else:
         # The top's centre line, parallel to the face: the face shifted to the centre.
         (x1, y1), (x2, y2) = face_segment
         shift_x, shift_y = -normal[0] * half_depth_m, -normal[1] * half_depth_m
         a = (x1 + shift_x, y1 + shift_y)
         b = (x2 + shift_x, y2 + shift_y)
-        slots = _slots_along(a, b, TABLE_SLOTS)
+        slots = _slots_along(a, b, item.capacity)
     return Place(
         name=item.name,
         kind=item.kind,
