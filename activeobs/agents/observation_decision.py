@@ -50,6 +50,7 @@ class ObservationDecisionAgent(Agent):
         *,
         threshold: float,
         search_order: tuple[str, ...],
+        search_fallback: tuple[str, ...] = (),
         search_passes: int = 3,
         name: str = "observation_decision",
     ) -> None:
@@ -58,6 +59,7 @@ class ObservationDecisionAgent(Agent):
         self._view = KnowledgeView(decay)
         self._threshold = threshold
         self._search_order = search_order
+        self._search_fallback = search_fallback
         self._search_passes = search_passes
         self._pending: dict[Key, ObservationGoal] = {}
         self._created_at_s: dict[str, float] = {}
@@ -71,6 +73,11 @@ class ObservationDecisionAgent(Agent):
         self.on_payload(topics.OBSERVATION_OUTCOME, ObservationOutcome, self._on_outcome)
         self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
         self.on_payload(topics.KNOWLEDGE_STALE, StaleFact, self._on_stale)
+
+    def waiting_for(self) -> str:
+        if not self._pending:
+            return ""
+        return "outcomes of " + ", ".join(sorted(g.obs_id for g in self._pending.values()))
 
     # --- Algorithm 1 --------------------------------------------------------------------------
 
@@ -227,6 +234,7 @@ class ObservationDecisionAgent(Agent):
                     True,
                     reason,
                     existing.trust_negatives,
+                    existing.fallback,
                 )
                 self._pending[key] = goal
                 self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
@@ -248,6 +256,7 @@ class ObservationDecisionAgent(Agent):
             blocking,
             reason,
             trust_negatives=not repeated,
+            fallback=self._search_fallback if kind is ObservationKind.SEARCH else (),
         )
         self._pending[key] = goal
         self._created_at_s[goal.obs_id] = self.now_s()

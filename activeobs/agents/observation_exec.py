@@ -22,8 +22,6 @@ from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
     BehaviorEvent,
-    BridgedFeedback,
-    BridgedResult,
     Envelope,
     KnowledgeDelta,
     KnowledgeUpdate,
@@ -31,13 +29,14 @@ from activeobs.runtime.messages import (
     ObservationOutcome,
     ObservationResult,
     ObservationWithdrawal,
+    SchedulePreempt,
     ScheduleRelease,
     ScheduleReply,
     ScheduleRequest,
     StepState,
     StepStatus,
 )
-from activeobs.runtime.skill_client import SkillClient
+from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
@@ -70,6 +69,7 @@ class _Run:
     place: str | None = None
     scanned: list[str] = field(default_factory=list)
     stopping: str = ""  # set when preempted or withdrawn: finish at the next skill result
+    yielding: str = ""  # set when asked to yield: finish after the place being observed
 
 
 class ObservationExecAgent(Agent):
@@ -99,7 +99,7 @@ class ObservationExecAgent(Agent):
         self._skills = SkillClient(self)
         self._pending: dict[str, ObservationGoal] = {}
         self._scanned: dict[str, set[str]] = {}
-        self._pose: Pose2D | None = None
+        self._robot = PoseWatch(self)
         self._nav: TaskStep | None = None  # the task navigation now driving, if any
         self._waiting: set[str] = set()  # task steps waiting for knowledge
         self._request: ScheduleRequest | None = None
@@ -114,16 +114,30 @@ class ObservationExecAgent(Agent):
 
     def on_start(self) -> None:
         self._skills.start()
+        self._robot.start()
         self.on_payload(topics.observation_assign(self.kind), ObservationAssignment, self._assign)
         self.on_payload(
             topics.observation_withdraw(self.kind), ObservationWithdrawal, self._withdraw
         )
         self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._view.apply)
         self.on_payload(topics.STEP_STATUS, StepStatus, self._on_step)
-        self.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
-        self.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_robot_result)
-        self.on_payload(topics.schedule_preempt(self.name), ScheduleRequest, self._on_preempt)
+        self.on_payload(topics.schedule_preempt(self.name), SchedulePreempt, self._on_preempt)
         self.on_payload(topics.TRACE_BEHAVIOR, BehaviorEvent, self._on_behavior)
+
+    def waiting_for(self) -> str:
+        if self._run is not None:
+            return f"{self._run.goal.obs_id} running at {self._run.place}"
+        if self._request is not None:
+            return f"a reply to {self._request.request_id}"
+        if not self._pending:
+            return ""
+        pending = ", ".join(sorted(self._pending))
+        if self._pose is None:
+            return f"{pending} pending; the robot's pose is unknown"
+        blocking = [g.obs_id for g in self._pending.values() if self._is_blocking(g)]
+        if blocking:
+            return f"{pending} pending; {', '.join(blocking)} would block, but is not asked for"
+        return f"{pending} pending, waiting for a route to observe them on the way"
 
     # --- bookkeeping --------------------------------------------------------------------------
 
@@ -167,11 +181,9 @@ class ObservationExecAgent(Agent):
         else:
             self._others_running.discard(event.behavior_id)
 
-    def _on_feedback(self, msg: BridgedFeedback) -> None:
-        self._pose = msg.feedback.pose
-
-    def _on_robot_result(self, msg: BridgedResult) -> None:
-        self._pose = msg.result.pose
+    @property
+    def _pose(self) -> Pose2D | None:
+        return self._robot.pose
 
     # --- when to observe ----------------------------------------------------------------------
 
@@ -181,15 +193,19 @@ class ObservationExecAgent(Agent):
         scanned = self._scanned.get(goal.obs_id, set())
         book = goal.target.args[0]
         now = self.now_s()
-        places = []
-        for place in goal.places:
-            if place in scanned:
-                continue
-            trusted = self._scheme.uses_negative_knowledge and goal.trust_negatives
-            if trusted and self._view.known_absent(Fact("on", (book, place)), now, self._threshold):
-                continue
-            places.append(place)
-        return places
+        trusted = self._scheme.uses_negative_knowledge and goal.trust_negatives
+        for tier in (goal.places, goal.fallback):
+            places = []
+            for place in tier:
+                if place in scanned:
+                    continue
+                fact = Fact("on", (book, place))
+                if trusted and self._view.known_absent(fact, now, self._threshold):
+                    continue
+                places.append(place)
+            if places:
+                return places
+        return []
 
     def wants_idle(self) -> bool:
         return bool(self._pending) and self._run is None and self._request is None
@@ -423,15 +439,20 @@ class ObservationExecAgent(Agent):
             self._finish(ObservationResult.FOUND, f"{book} seen on {seen_at[0]}", seen_at[0])
         elif run.stopping:
             self._finish(ObservationResult.ABORTED, run.stopping)
+        elif run.yielding:
+            self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}; {run.yielding}")
         elif run.blocking:
             run.places = [p for p in run.places if p in self._candidates(goal)]
             self._next_place()
         else:
             self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}")
 
-    def _on_preempt(self, request: ScheduleRequest) -> None:
+    def _on_preempt(self, preempt: SchedulePreempt) -> None:
         run = self._run
-        if run is None or run.request_id != request.request_id or run.stopping:
+        if run is None or run.request_id != preempt.request_id or run.stopping:
+            return
+        if preempt.soft:
+            run.yielding = f"yielded to the plan: {preempt.reason}"
             return
         run.stopping = "preempted by the scheduler to keep the task behavior's deadline"
         if run.skill_id is not None:

@@ -1,17 +1,25 @@
 """Behavior scheduling agent: owns the robot as one resource.
 
 It dispatches the planned task behaviors in order, and decides whether an observation may have
-the robot (Algorithm 4, made deadline-safe). The paper grants an observation when its cost is
-below the task behavior's residual time; that lets the task behavior overrun, because the robot
-still has to drive from wherever the observation left it to the behavior's goal. Here an
-observation may suspend a running task behavior only if
+the robot (Algorithm 4). Two admission rules, chosen by `Admission`:
 
-    elapsed + travel to the observation + the observation's own work
-            + travel from there to the behavior's goal + safety margin <= maximum execution time,
+- `paper`, Algorithm 4 as written: grant when the observation's cost (travel to it plus its own
+  work) is below the task behavior's residual time, `limit - elapsed`; never preempt. This lets
+  the task behavior overrun, because the robot still has to drive from wherever the observation
+  left it to the behavior's goal.
+- `deadline-safe` (the default): the residual time also pays for the way back and a margin,
 
-with the travel times computed by this agent from the static map, not taken from the requester.
-While a suspended behavior waits, the scheduler watches the clock and preempts the observation as
-soon as the way back to the goal would no longer fit.
+      elapsed + travel to the observation + the observation's own work
+              + travel from there to the behavior's goal + safety margin <= limit,
+
+  and while a suspended behavior waits, the scheduler watches the clock and preempts the
+  observation as soon as the way back to the goal would no longer fit.
+
+Travel times are computed by this agent from the static map, not taken from the requester.
+
+An observation granted because a task step waited for it (or the robot was idle) serves that
+step; when a new plan replaces the step, the observation is asked to yield after the place it is
+looking at, so that the new plan does not wait for a tour it no longer needs.
 """
 
 from __future__ import annotations
@@ -24,9 +32,8 @@ from activeobs.domain.behaviors import TaskStep
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
-    BridgedFeedback,
-    BridgedResult,
     Envelope,
+    SchedulePreempt,
     ScheduleRelease,
     ScheduleReply,
     ScheduleRequest,
@@ -35,6 +42,8 @@ from activeobs.runtime.messages import (
     StepStatus,
     TaskSequence,
 )
+from activeobs.runtime.skill_client import PoseWatch
+from activeobs.schemes.base import Admission
 from activeobs.world.pose import Pose2D
 
 NAVIGATION_BEHAVIORS = frozenset({"goto_shelf", "goto_table"})
@@ -48,6 +57,22 @@ class AdmissionCheck:
     reason: str
     required_s: float = 0.0
     limit_s: float | None = None
+
+
+def admit_as_in_paper(
+    *, elapsed_s: float, travel_to_s: float, work_s: float, max_duration_s: float | None
+) -> AdmissionCheck:
+    """Algorithm 4 as written: the observation's cost below the residual time, limit - elapsed."""
+    cost = travel_to_s + work_s
+    if max_duration_s is None:
+        return AdmissionCheck(True, "the task behavior has no time limit", cost, None)
+    residual = max_duration_s - elapsed_s
+    verdict = "<" if cost < residual else ">="
+    reason = (
+        f"cost {travel_to_s:.1f} there + {work_s:.1f} work = {cost:.1f} {verdict} residual "
+        f"{max_duration_s:.1f} - {elapsed_s:.1f} elapsed = {residual:.1f} s"
+    )
+    return AdmissionCheck(cost < residual, reason, elapsed_s + cost, max_duration_s)
 
 
 def admit(
@@ -95,19 +120,26 @@ class _Grant:
     envelope: Envelope
     check: AdmissionCheck
     confirmed: bool = False
+    serves: str | None = None  # the waiting step it was granted for; None: it suspended one
 
 
 class SchedulerAgent(Agent):
     def __init__(
-        self, estimator: MapServices, *, safety_margin_s: float, name: str = "scheduler"
+        self,
+        estimator: MapServices,
+        *,
+        safety_margin_s: float,
+        admission: Admission = Admission.DEADLINE_SAFE,
+        name: str = "scheduler",
     ) -> None:
         super().__init__(name)
         self._estimator = estimator
         self._margin_s = safety_margin_s
+        self._admission = admission
         self._queue: list[TaskStep] = []
         self._current: _Running | None = None
         self._grant: _Grant | None = None  # the observation that has, or is about to get, the robot
-        self._pose: Pose2D | None = None
+        self._robot = PoseWatch(self)
         self._finished = False
 
     def on_start(self) -> None:
@@ -115,8 +147,20 @@ class SchedulerAgent(Agent):
         self.on_payload(topics.STEP_STATUS, StepStatus, self._on_status)
         self.subscribe(topics.SCHEDULE_REQUEST, self._on_request)
         self.on_payload(topics.SCHEDULE_RELEASE, ScheduleRelease, self._on_release)
-        self.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
-        self.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
+        self._robot.start()
+
+    def waiting_for(self) -> str:
+        parts = []
+        if self._current is not None:
+            step = self._current.step
+            parts.append(f"{step.behavior} {step.step_id} is {self._current.state}")
+        if self._grant is not None:
+            parts.append(f"{self._grant.request.obs_id} has the robot")
+        if self._queue:
+            parts.append(f"{len(self._queue)} steps queued")
+        if not parts:
+            return "no plan to dispatch"
+        return "; ".join(parts)
 
     # --- task behaviors -----------------------------------------------------------------------
 
@@ -126,6 +170,17 @@ class SchedulerAgent(Agent):
         if current is not None and current.state is StepState.WAITING:
             self._command("withdraw", current.step, f"replaced by plan {seq.plan_id}")
             self._current = None
+        grant = self._grant
+        if grant is not None and grant.serves is not None:
+            # It was granted for a step this plan replaced: done with the place it is at, the
+            # robot goes back to the plan, which asks again if it still needs the observation.
+            reason = f"plan {seq.plan_id} replaced {grant.serves}"
+            self.decide(f"yield {grant.request.kind} {grant.request.obs_id}", reason)
+            self.publish(
+                topics.schedule_preempt(grant.request.requester),
+                SchedulePreempt(grant.request.request_id, reason, True, self.now_s()),
+            )
+            grant.serves = None
         self._dispatch_next()
 
     def _dispatch_next(self) -> None:
@@ -185,7 +240,8 @@ class SchedulerAgent(Agent):
                 else f"{current.step.behavior} {current.step.step_id} waits for knowledge"
             )
             check = AdmissionCheck(True, reason)
-            self._grant = _Grant(request, envelope, check, confirmed=True)
+            serves = "the idle robot" if current is None else current.step.step_id
+            self._grant = _Grant(request, envelope, check, confirmed=True, serves=serves)
             self._reply(envelope, request, True, reason)
             return
         step = current.step
@@ -205,6 +261,13 @@ class SchedulerAgent(Agent):
         travel_to = request.travel_s
         if request.end_pose is not None and self._pose is not None:
             travel_to = self._estimator.travel_s(self._pose, request.end_pose)
+        if self._admission is Admission.PAPER:
+            return admit_as_in_paper(
+                elapsed_s=now - current.started_at_s,
+                travel_to_s=travel_to,
+                work_s=request.work_s,
+                max_duration_s=current.step.max_duration_s,
+            )
         end = request.end_pose if request.end_pose is not None else self._pose
         rejoin = 0.0
         if end is not None and current.step.target_place is not None:
@@ -247,21 +310,22 @@ class SchedulerAgent(Agent):
 
     # --- deadline watch -----------------------------------------------------------------------
 
-    def _on_feedback(self, msg: BridgedFeedback) -> None:
-        self._pose = msg.feedback.pose
-
-    def _on_result(self, msg: BridgedResult) -> None:
-        self._pose = msg.result.pose
+    @property
+    def _pose(self) -> Pose2D | None:
+        return self._robot.pose
 
     def next_tick_s(self) -> float | None:
         # The deadline watch runs only while an observation holds a suspended behavior.
+        if self._admission is Admission.PAPER:
+            return math.inf  # Algorithm 4 as written never preempts
         return None if self._grant is not None else math.inf
 
     def on_tick(self, now_s: float) -> None:
         grant = self._grant
         current = self._current
         if (
-            grant is None
+            self._admission is Admission.PAPER
+            or grant is None
             or not grant.confirmed
             or current is None
             or current.state is not StepState.SUSPENDED
@@ -281,4 +345,7 @@ class SchedulerAgent(Agent):
                 f"{current.step.behavior} {current.step.step_id} needs {back_s:.1f} s to its goal "
                 f"and has {deadline_s - now_s:.1f} s left",
             )
-            self.publish(topics.schedule_preempt(grant.request.requester), grant.request)
+            self.publish(
+                topics.schedule_preempt(grant.request.requester),
+                SchedulePreempt(grant.request.request_id, "the deadline", False, now_s),
+            )

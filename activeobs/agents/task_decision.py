@@ -5,10 +5,16 @@ It builds a planning problem from its replica of the knowledge base, solves it t
 changes something the remaining plan depends on (a precondition no longer believed, a missing
 object found) or a task behavior fails, and at most once per instant: changes that arrive
 together are planned for together.
+
+It also decides when to give a task up, each time with a reason that ends up in the run's
+outcome: an object that repeated searches did not find, a task whose behaviors keep failing, a
+destination that is full or cannot be reached. An object that must be found first is asked for
+again each time it is lost again, a bounded number of times.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable
 
 from activeobs.agents.knowledge_view import KnowledgeView
@@ -18,12 +24,13 @@ from activeobs.knowledge.decay import DecayModel
 from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlanStatus
-from activeobs.robot.skills import NavigateGoal
+from activeobs.robot.skills import FailureKind, NavigateGoal
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
     BridgedFeedback,
     BridgedResult,
+    GivenUp,
     KnowledgeDelta,
     ObservationNeed,
     ObservationOutcome,
@@ -36,6 +43,10 @@ from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
 TravelCost = Callable[[str, str, Pose2D], float]
+
+MAX_TASK_FAILURES = 3  # failed behaviors of one task (after their own retries) before giving up
+MAX_ASKS = 4  # times an object that must be found first is asked for, lost again, asked again
+NAVIGATIONS = frozenset({"goto_shelf", "goto_table"})
 
 
 class TaskDecisionAgent(Agent):
@@ -63,7 +74,9 @@ class TaskDecisionAgent(Agent):
         self._timeout_s = planner_timeout_s
         self._goals: dict[str, str] = dict(tasks)
         self._delivered: list[str] = []
-        self._abandoned: list[str] = []
+        self._given_up: dict[str, GivenUp] = {}
+        self._failures: Counter[str] = Counter()
+        self._full: set[str] = set()  # places a place behavior found full
         self._holding: str | None = None
         self._at: str = "here"
         self._pose = start_pose
@@ -73,7 +86,9 @@ class TaskDecisionAgent(Agent):
         self._plans = 0
         self._finished = False
         self._holding_back = False
-        self._asked: set[str] = set()  # books whose search this agent asked for while holding
+        # Objects asked for while the plan is held, until they are found again; and how often.
+        self._asked: set[str] = set()
+        self._asks: Counter[str] = Counter()
         self.planning_times_s: list[float] = []
 
     def on_start(self) -> None:
@@ -83,10 +98,22 @@ class TaskDecisionAgent(Agent):
         self.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
         self.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
 
+    def waiting_for(self) -> str:
+        if self._finished:
+            return ""
+        parts = [f"tasks left: {', '.join(sorted(self._goals)) or 'none'}"]
+        if self._holding is not None:
+            parts.append(f"holding {self._holding}")
+        if self._holding_back:
+            parts.append(f"plan held until found: {', '.join(sorted(self._asked)) or 'nothing'}")
+        return "; ".join(parts)
+
     # --- what the plan depends on -------------------------------------------------------------
 
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
         self._view.apply(delta)
+        # Found again: a later loss is a new loss, and is asked for again.
+        self._asked = {obj for obj in self._asked if self._view.place_of(obj) is None}
         if delta.snapshot and self._plans == 0:
             self._replan_reasons.append("initial plan")
             return
@@ -111,12 +138,12 @@ class TaskDecisionAgent(Agent):
         elif status.state is StepState.SUCCEEDED:
             self._running = None
             self._apply_success(step)
-            if not self._goals:
-                self._finish(True, "every delivery is done")
+            if not self._goals and self._holding is None:
+                self._finish()
         elif status.state is StepState.FAILED:
             self._running = None
             self._at = "here"
-            self._replan_reasons.append(f"{step.behavior} {step.step_id} failed: {status.reason}")
+            self._after_failure(step, status)
         elif (
             status.state is StepState.WITHDRAWN
             and self._running is not None
@@ -125,22 +152,61 @@ class TaskDecisionAgent(Agent):
             self._running = None
 
     def _apply_success(self, step: TaskStep) -> None:
-        if step.behavior in ("goto_shelf", "goto_table") and step.target_place is not None:
+        if step.behavior in NAVIGATIONS and step.target_place is not None:
             self._at = step.target_place
         elif step.behavior == "fetch":
             self._holding = step.args[0]
         elif step.behavior == "place":
             book = step.args[0]
             self._holding = None
-            self._goals.pop(book, None)
-            self._delivered.append(book)
+            if self._goals.get(book) == step.args[1]:
+                del self._goals[book]
+                self._delivered.append(book)
+
+    def _after_failure(self, step: TaskStep, status: StepStatus) -> None:
+        """Replan, or give the task up when trying again cannot help or has not helped."""
+        self._replan_reasons.append(f"{step.behavior} {step.step_id} failed: {status.reason}")
+        task = self._task_of(step)
+        if task is None or task not in self._goals:
+            return
+        failure = status.failure
+        if failure == FailureKind.FULL and step.target_place is not None:
+            self._full.add(step.target_place)
+        if failure in (FailureKind.FULL, FailureKind.UNREACHABLE):
+            where = step.target_place or "its place"
+            what = "is full" if failure == FailureKind.FULL else "cannot be reached"
+            self._give_up(task, f"{where} {what} ({status.reason})")
+            return
+        if failure == FailureKind.ABSENT:
+            return  # evidence about the object, not a fault: the search decides
+        self._failures[task] += 1
+        if self._failures[task] >= MAX_TASK_FAILURES:
+            self._give_up(task, f"{self._failures[task]} failed behaviors; last: {status.reason}")
+
+    def _task_of(self, step: TaskStep) -> str | None:
+        """The task (goal object) a step serves: its own object, or the next step's for a trip."""
+        steps = (step, *self._remaining)
+        for candidate in steps:
+            for arg in (*candidate.args, *candidate.missing):
+                if arg in self._goals:
+                    return arg
+        return None
 
     def _on_exhausted(self, outcome: ObservationOutcome) -> None:
         book = outcome.target.args[0]
-        if book in self._goals and book != self._holding:
-            del self._goals[book]
-            self._abandoned.append(book)
-            self._replan_reasons.append(f"{book} could not be found; its delivery is dropped")
+        if book != self._holding:
+            self._give_up(book, f"not found: {outcome.reason or 'every candidate place searched'}")
+
+    def _give_up(self, task: str, reason: str) -> None:
+        if task not in self._goals or task in self._given_up:
+            return
+        del self._goals[task]
+        self._given_up[task] = GivenUp(task, reason, self.now_s())
+        self.decide(f"give up {task}", reason)
+        self._replan_reasons.append(f"{task} given up")
+        if task == self._holding:
+            # Put it back where it can go rather than carry it to the end of the run.
+            self._replan_reasons.append(f"{task} is held and has no destination")
 
     def _on_feedback(self, msg: BridgedFeedback) -> None:
         self._pose = msg.feedback.pose
@@ -160,32 +226,38 @@ class TaskDecisionAgent(Agent):
             return
         reasons = list(dict.fromkeys(self._replan_reasons))
         self._replan_reasons.clear()
-        if not self._goals:
-            self._finish(not self._abandoned, "no deliveries left")
+        if not self._goals and self._holding is None:
+            self._finish()
             return
         if self._plans and not self._scheme.replans_while_object_missing:
             missing = [
                 b for b in self._goals if b != self._holding and self._view.place_of(b) is None
             ]
             if missing:
-                # Hold the plan: the search for the missing book goes first. Ask for it, in
+                # Hold the plan: the search for the missing object goes first. Ask for it, in
                 # case no failed behavior did (a scan elsewhere may have shown it gone).
                 self._replan_reasons.extend(reasons)
                 if not self._holding_back:
                     self._holding_back = True
                     self.decide("hold the plan", f"{', '.join(missing)} must be found first")
-                for book in missing:
-                    if book in self._asked:
-                        continue
-                    self._asked.add(book)
-                    hold = TaskStep(f"hold-{self._plans}-{book}", "hold", (book,), missing=(book,))
-                    self.publish(
-                        topics.OBSERVATION_NEED, ObservationNeed(hold, None, book, False, now_s)
-                    )
+                self._ask_for(missing, now_s)
                 return
         self._holding_back = False
-        self._asked.clear()
         self._plan("; ".join(reasons))
+
+    def _ask_for(self, missing: list[str], now_s: float) -> None:
+        for book in missing:
+            if book in self._asked or book in self._given_up:
+                continue
+            self._asks[book] += 1
+            if self._asks[book] > MAX_ASKS:
+                self._give_up(book, f"lost again after being found {MAX_ASKS} times")
+                continue
+            self._asked.add(book)
+            hold = TaskStep(
+                f"hold-{self._plans}-{book}-{self._asks[book]}", "hold", (book,), missing=(book,)
+            )
+            self.publish(topics.OBSERVATION_NEED, ObservationNeed(hold, None, book, False, now_s))
 
     def _state(self) -> PlanningState:
         """The state the next plan starts from: after the running step, if it will finish."""
@@ -193,7 +265,7 @@ class TaskDecisionAgent(Agent):
         running = self._running
         if running is not None and running.state is not StepState.WAITING:
             step = running.step
-            if step.behavior in ("goto_shelf", "goto_table") and step.target_place is not None:
+            if step.behavior in NAVIGATIONS and step.target_place is not None:
                 at = step.target_place
             elif step.behavior == "fetch":
                 holding = step.args[0]
@@ -210,6 +282,8 @@ class TaskDecisionAgent(Agent):
             else:
                 placed[book] = place
         goals = {b: t for b, t in self._goals.items() if not self._delivered_pending(b, running)}
+        if holding is not None and holding not in goals:
+            goals[holding] = self._put_back_place(holding)
         return PlanningState(
             robot_at=at,
             holding=holding,
@@ -217,6 +291,14 @@ class TaskDecisionAgent(Agent):
             goals=goals,
             unlocated=tuple(unlocated),
         )
+
+    def _put_back_place(self, book: str) -> str:
+        """Where a held object whose task was given up goes: the nearest free table."""
+        pose = self._pose
+        candidates = sorted(t for t in self._domain.tables if t not in self._full)
+        if not candidates:
+            candidates = sorted(self._domain.tables)
+        return min(candidates, key=lambda t: (self._travel("here", t, pose), t))
 
     @staticmethod
     def _delivered_pending(book: str, running: StepStatus | None) -> bool:
@@ -251,7 +333,9 @@ class TaskDecisionAgent(Agent):
             )
         self.planning_times_s.append(result.planning_time_s)
         if result.status is not PlanStatus.SOLVED:
-            self._finish(False, f"planning failed ({result.status}): {result.message}")
+            for task in list(self._goals):
+                self._give_up(task, f"planning failed ({result.status}): {result.message}")
+            self._finish()
             return
         self._remaining = steps
         self.decide(
@@ -260,16 +344,26 @@ class TaskDecisionAgent(Agent):
         )
         self.publish(topics.PLAN_SEQUENCE, TaskSequence(plan_id, self.now_s(), steps, reason))
         if not steps and not self._goals:
-            self._finish(True, "nothing to do")
+            self._finish()
 
-    def _finish(self, success: bool, reason: str) -> None:
+    def _finish(self) -> None:
         if self._finished:
             return
         self._finished = True
-        if self._abandoned:
-            success = False
-            reason = f"{reason}; not delivered: {', '.join(self._abandoned)}"
+        done = len(self._delivered)
+        total = done + len(self._given_up)
+        if not self._given_up:
+            reason = f"all {done} tasks done"
+        else:
+            gave_up = "; ".join(f"{g.task}: {g.reason}" for g in self._given_up.values())
+            reason = f"{done} of {total} tasks done; given up: {gave_up}"
         self.publish(
             topics.RUN_FINISHED,
-            RunFinished(self.now_s(), success, tuple(self._delivered), reason),
+            RunFinished(
+                self.now_s(),
+                not self._given_up,
+                tuple(self._delivered),
+                reason,
+                tuple(self._given_up.values()),
+            ),
         )

@@ -3,6 +3,11 @@
 Each watches its step's preconditions against knowledge: when one is missing (or, as the scheme
 says, stale) it asks for an observation decision and waits; when scheduled and satisfied it
 drives the robot; it reports effects to knowledge management and its state to everyone.
+
+A failed skill is read by its typed reason: only "absent" is evidence about where an object is
+(negative knowledge and a search); a robot that is not at the step's place drives there and
+tries again; a transient fault is retried a bounded number of times; anything else fails the
+step with its reason, for the task decision agent to replan or give up.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import (
+    FailureKind,
     FetchGoal,
     NavigateGoal,
     PlaceGoal,
@@ -37,6 +43,8 @@ from activeobs.runtime.skill_client import SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
 
 NAVIGATION = frozenset({"goto_shelf", "goto_table"})
+MAX_FAULT_RETRIES = 2  # a transient skill fault is tried this many more times
+MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
 
 
 @dataclass
@@ -46,6 +54,9 @@ class _Active:
     goal_id: str | None = None
     suspended: bool = False
     asked: bool = False  # an observation need was sent for the current wait
+    repositioning: bool = False  # the goal now running drives to the step's place first
+    fault_retries: int = 0
+    repositions: int = 0
 
 
 class TaskExecAgent(Agent):
@@ -75,6 +86,18 @@ class TaskExecAgent(Agent):
         self._skills.start()
         self.on_payload(topics.task_command(self.behavior), StepCommand, self._on_command)
         self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
+
+    def waiting_for(self) -> str:
+        active = self._active
+        if active is None:
+            return ""
+        step = f"{active.step.behavior} {active.step.step_id}"
+        if active.goal_id is None:
+            _, _, _, reason = self._blocking_precondition(active.step)
+            asked = " (observation asked for)" if active.asked else ""
+            return f"{step} waits: {reason}{asked}" if reason else f"{step} waits to start"
+        state = "suspended" if active.suspended else "running"
+        return f"{step} {state}, robot goal {active.goal_id}"
 
     # --- commands from the scheduler ----------------------------------------------------------
 
@@ -156,11 +179,24 @@ class TaskExecAgent(Agent):
                     ObservationNeed(active.step, fact, missing, verify_now, self.now_s()),
                 )
             return
+        self._send_skill(active)
+        self._event(active.step, "start", "preconditions hold")
+        self._status(active.step, StepState.STARTED, "")
+
+    def _send_skill(self, active: _Active) -> None:
+        active.repositioning = False
         active.goal_id = self._skills.send(
             self._goal(active.step), self._on_result, self._on_skill_state
         )
-        self._event(active.step, "start", "preconditions hold")
-        self._status(active.step, StepState.STARTED, "")
+
+    def _reposition(self, active: _Active, why: str) -> None:
+        """Drive to the step's place, then run its skill again."""
+        active.repositions += 1
+        active.repositioning = True
+        self._event(active.step, "retry", f"{why}: driving to {active.step.target_place} first")
+        active.goal_id = self._skills.send(
+            NavigateGoal(place=active.step.target_place), self._on_result
+        )
 
     def _goal(self, step: TaskStep) -> SkillGoal:
         if self.behavior in NAVIGATION:
@@ -190,29 +226,69 @@ class TaskExecAgent(Agent):
         active = self._active
         if active is None or active.goal_id != result.goal_id:
             return
-        self._active = None
         step = active.step
+        if active.repositioning:
+            self._after_reposition(active, result)
+            return
         if result.state is SkillState.SUCCEEDED:
+            self._active = None
             self._report_effects(step, result)
             self._event(step, "end", "")
             self._status(step, StepState.SUCCEEDED, "")
         elif result.state is SkillState.FAILED:
-            if self.behavior == "fetch":
-                fact = Fact("on", (step.args[0], step.args[1]))
-                self.publish(
-                    topics.KNOWLEDGE_UPDATE,
-                    KnowledgeUpdate(result.t_s, f"fetch failed: {result.reason}", denied=(fact,)),
-                )
-                # The failure is the reactive trigger: the book must be searched for.
-                self.publish(
-                    topics.OBSERVATION_NEED,
-                    ObservationNeed(step, fact, step.args[0], False, self.now_s()),
-                )
+            failure = result.failure or FailureKind.INVALID
+            if (
+                failure is FailureKind.NOT_AT_PLACE
+                and step.target_place is not None
+                and active.repositions < MAX_REPOSITIONS
+            ):
+                self._reposition(active, result.reason)
+                return
+            if failure.transient and active.fault_retries < MAX_FAULT_RETRIES:
+                active.fault_retries += 1
+                self._event(step, "retry", f"{result.reason}; trying again")
+                self._send_skill(active)
+                return
+            self._active = None
+            if failure is FailureKind.ABSENT:
+                self._report_absent(step, result)
             self._event(step, "fail", result.reason)
-            self._status(step, StepState.FAILED, result.reason)
+            self._status(step, StepState.FAILED, result.reason, failure)
         else:
+            self._active = None
             self._event(step, "fail", f"canceled: {result.reason}")
             self._status(step, StepState.FAILED, f"canceled: {result.reason}")
+
+    def _after_reposition(self, active: _Active, result: SkillResult) -> None:
+        if result.state is SkillState.SUCCEEDED:
+            self._send_skill(active)
+            return
+        failure = result.failure or FailureKind.INVALID
+        if failure.transient and active.fault_retries < MAX_FAULT_RETRIES:
+            active.fault_retries += 1
+            self._reposition(active, result.reason)
+            return
+        self._active = None
+        reason = f"could not drive to {active.step.target_place}: {result.reason}"
+        self._event(active.step, "fail", reason)
+        if result.state is SkillState.FAILED:
+            self._status(active.step, StepState.FAILED, reason, failure)
+        else:
+            self._status(active.step, StepState.FAILED, f"canceled: {result.reason}")
+
+    def _report_absent(self, step: TaskStep, result: SkillResult) -> None:
+        """The object the step needed was not there: the reactive trigger for a search."""
+        for fact in step.preconditions:
+            self.publish(
+                topics.KNOWLEDGE_UPDATE,
+                KnowledgeUpdate(
+                    result.t_s, f"{step.behavior} failed: {result.reason}", denied=(fact,)
+                ),
+            )
+            self.publish(
+                topics.OBSERVATION_NEED,
+                ObservationNeed(step, fact, fact.args[0], False, self.now_s()),
+            )
 
     def _report_effects(self, step: TaskStep, result: SkillResult) -> None:
         if self.behavior == "fetch":
@@ -237,8 +313,17 @@ class TaskExecAgent(Agent):
 
     # --- reporting ----------------------------------------------------------------------------
 
-    def _status(self, step: TaskStep, state: StepState, reason: str) -> None:
-        self.publish(topics.STEP_STATUS, StepStatus(step, state, self.now_s(), reason))
+    def _status(
+        self,
+        step: TaskStep,
+        state: StepState,
+        reason: str,
+        failure: FailureKind | None = None,
+    ) -> None:
+        self.publish(
+            topics.STEP_STATUS,
+            StepStatus(step, state, self.now_s(), reason, "" if failure is None else str(failure)),
+        )
 
     def _event(self, step: TaskStep, event: str, reason: str) -> None:
         self.publish(

@@ -13,7 +13,6 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from activeobs.cli.common import ScenarioArg, open_scenario, user_errors
-from activeobs.core.errors import ActiveObsError
 from activeobs.experiments.experiment import (
     RunKey,
     RunRecord,
@@ -22,8 +21,9 @@ from activeobs.experiments.experiment import (
     scenario_is_random,
     summarize,
     varying_schemes,
+    worst_outcome,
 )
-from activeobs.schemes.registry import available_schemes
+from activeobs.schemes.registry import ABLATION, scheme_list
 
 DEFAULT_SCHEMES = "active,reactive,accompanying,oracle"
 
@@ -107,27 +107,44 @@ def _console_for(table: Table) -> Console:
 
 def experiment(
     scenario: ScenarioArg,
-    schemes: Annotated[str, typer.Option(help="Comma-separated scheme names.")] = DEFAULT_SCHEMES,
+    schemes: Annotated[
+        str,
+        typer.Option(
+            help="Comma-separated scheme specs: a name, or name:option=value,... "
+            "(see the README's ablation section)."
+        ),
+    ] = DEFAULT_SCHEMES,
+    ablation: Annotated[
+        bool,
+        typer.Option(
+            help="Run the ablation instead: the paper's admission rule, on-the-way observations "
+            "off, a max_detour_s sweep, the baselines with active's planning options."
+        ),
+    ] = False,
     runs: Annotated[
         int, typer.Option(min=1, help="Runs per scheme, seeds seed..seed+runs-1.")
     ] = 10,
-    out: Annotated[Path, typer.Option(help="Output folder; reused folders resume.")] = Path(
-        "results/library"
-    ),
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Output folder; reused folders resume. Default: results/SCENARIO "
+            "(results/SCENARIO-ablation with --ablation)."
+        ),
+    ] = None,
     jobs: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
     figures: Annotated[bool, typer.Option(help="Make the figures at the end.")] = True,
 ) -> None:
-    """Run each scheme several times, print the comparison table, write results and figures."""
+    """Run each scheme several times, print the comparison table, write results and figures.
+
+    Exit code: 0 when every run succeeded, 1 when some finished with explained failures, 3 when
+    one stalled, 4 when one hit the time cap, 5 when one crashed (the worst case decides);
+    2 for a usage error.
+    """
     with user_errors():
         loaded = open_scenario(scenario)
-        names = [s.strip() for s in schemes.split(",") if s.strip()]
-        unknown = [n for n in names if n not in available_schemes()]
-        if unknown or not names:
-            raise ActiveObsError(
-                f"--schemes: unknown scheme(s) {', '.join(unknown) or '(none given)'}; "
-                f"expected a comma-separated list of: {', '.join(available_schemes())}"
-            )
-        names = list(dict.fromkeys(names))
+        names = list(ABLATION) if ablation else scheme_list(schemes)
+        if out is None:
+            out = Path("results") / (f"{loaded.name}-ablation" if ablation else loaded.name)
         # No refresh thread: the bar redraws on each finished run, and worker processes are
         # forked while no other thread runs (see run_experiment).
         with Progress(
@@ -166,6 +183,19 @@ def experiment(
             console.print(
                 f"figures: {out}/figures/ ({len(written)} files)", markup=False, soft_wrap=True
             )
+        for line in unsuccessful_runs(records):
+            console.print(line, markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(code=worst_outcome(records).exit_code)
+
+
+def unsuccessful_runs(records: list[RunRecord]) -> list[str]:
+    """A line for every run that did not succeed: its outcome and its reason."""
+    lines = []
+    for rec in records:
+        m = rec.metrics
+        if m.outcome != "succeeded":
+            lines.append(f"{m.scheme} seed {m.seed}: {m.outcome}: {m.reason}")
+    return lines
 
 
 def plot(

@@ -22,7 +22,12 @@ def run(
     ] = None,
     show: Annotated[bool, typer.Option(help="Print the behavior timeline.")] = True,
 ) -> None:
-    """Run one scheme once and print what the robot did."""
+    """Run one scheme once and print what the robot did, how the run ended and why.
+
+    Exit code: 0 every task done, 1 finished with explained failures, 3 stalled (what each
+    agent waited for is printed), 4 stopped by the time cap, 5 an agent crashed; 2 for a
+    usage error.
+    """
     from activeobs.experiments.run import run_scenario
 
     with user_errors():
@@ -38,14 +43,22 @@ def run(
             typer.echo(line)
     m = artifacts.metrics
     typer.echo(
-        f"{m.scheme}: {'success' if m.success else 'FAILED'}, {m.deliveries}/"
+        f"{m.scheme}: {m.outcome}, {m.deliveries}/"
         f"{m.deliveries_planned} delivered, path {m.path_length_m:.1f} m, "
         f"time {m.total_time_s:.1f} s (task {m.task_time_s:.1f}, verify {m.verify_time_s:.1f}, "
         f"search {m.search_time_s:.1f}), failed behaviors {m.failed_task_behaviors}, "
         f"overruns {m.deadline_overruns}, replans {m.replans}"
     )
-    if not m.success:
-        raise typer.Exit(code=1)
+    typer.echo(f"why: {m.reason}")
+    stalled = artifacts.outcome.stalled
+    if stalled is not None:
+        for wait in stalled.agents:
+            if wait.waiting_for or wait.last_topic:
+                said = f"; last said {wait.last_topic} at {wait.last_t_s:.1f} s"
+                typer.echo(
+                    f"  {wait.agent}: {wait.waiting_for or '-'}{said if wait.last_topic else ''}"
+                )
+    raise typer.Exit(code=artifacts.outcome.outcome.exit_code)
 
 
 def trace(

@@ -40,7 +40,8 @@ class ObservationGoal(msgspec.Struct, frozen=True):
     """An observation behavior decided by the observation decision agent.
 
     verify: `target` is the fact to check, `places` is where it points (one place).
-    search: `target` has the sought object and `places` are the candidates, in order.
+    search: `target` has the sought object and `places` are the candidates, in order; the
+    places of `fallback` come after all of them.
     """
 
     obs_id: str
@@ -53,3 +54,5 @@ class ObservationGoal(msgspec.Struct, frozen=True):
     # search: skip places where a recent observation says the object is not. A repeated
     # search does not, since a noisy camera may have missed it there.
     trust_negatives: bool = True
+    # search: where to look once every place of `places` is covered (less likely places).
+    fallback: tuple[str, ...] = ()

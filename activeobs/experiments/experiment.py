@@ -31,8 +31,10 @@ from activeobs import __version__
 from activeobs.core.atomic import write_bytes_atomic, write_text_atomic
 from activeobs.core.errors import ActiveObsError
 from activeobs.experiments.metrics import RunMetrics
+from activeobs.runtime.outcome import Outcome
 from activeobs.scenario import dump_scenario
 from activeobs.scenario.schema import Scenario
+from activeobs.schemes.options import spec_slug
 
 if TYPE_CHECKING:
     # Imported lazily below: the run machinery (agents, planner) is not needed to read results.
@@ -54,7 +56,7 @@ class RunKey:
 
     @property
     def stem(self) -> str:
-        return f"{self.scheme}-{self.seed}"
+        return f"{spec_slug(self.scheme)}-{self.seed}"
 
 
 ProgressCallback = Callable[[RunKey, bool], None]
@@ -248,6 +250,7 @@ def varying_schemes(records: Sequence[RunRecord]) -> list[str]:
 CSV_FIELDS = (
     "scheme",
     "seed",
+    "outcome",
     "success",
     "deliveries",
     "path_length_m",
@@ -264,6 +267,14 @@ CSV_FIELDS = (
 )
 
 
+def worst_outcome(records: Sequence[RunRecord]) -> Outcome:
+    """The outcome that says most about a batch: a crash over a stall over a cap over a
+    failure over success."""
+    order = (Outcome.CRASHED, Outcome.STALLED, Outcome.CAPPED, Outcome.FAILED)
+    seen = {Outcome(r.metrics.outcome) for r in records}
+    return next((o for o in order if o in seen), Outcome.SUCCEEDED)
+
+
 def summary_csv(records: Sequence[RunRecord]) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -274,6 +285,7 @@ def summary_csv(records: Sequence[RunRecord]) -> str:
             [
                 m.scheme,
                 m.seed,
+                m.outcome,
                 int(m.success),
                 m.deliveries,
                 f"{m.path_length_m:.3f}",

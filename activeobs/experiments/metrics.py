@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import msgspec
+
+from activeobs.runtime.outcome import Outcome
 
 
 class StepTime(msgspec.Struct, frozen=True):
@@ -37,6 +40,8 @@ class RunMetrics(msgspec.Struct, frozen=True):
     steps: tuple[StepTime, ...]
     reason: str
     outcome: str = "succeeded"  # an activeobs.runtime.outcome.Outcome value
+    # Delivered, then moved off the destination by a reader: not where the task put it at the end.
+    undone: tuple[str, ...] = ()
 
 
 @dataclass
@@ -83,59 +88,99 @@ def compute_metrics(
     path_length_m: float,
     end_s: float,
     messages: int,
-    deliveries_planned: int,
+    tasks: tuple[tuple[str, str], ...],
+    outcome: Outcome,
+    reason: str,
+    final_places: Mapping[str, str | None] | None = None,
 ) -> RunMetrics:
+    """Metrics of a run from its trace alone, whether it finished or not.
+
+    Deliveries are the tasks whose object a place behavior put on its destination. Observation
+    time is split over the task steps it happened during (or waited for); time observing after
+    the last task step goes to a last bucket of its own. Overruns count every behavior that has
+    a maximum execution time, observations included, and ran longer.
+    """
     intervals = behavior_intervals(records)
-    tasks = [i for i in intervals if i.category == "task"]
+    tasks_run = [i for i in intervals if i.category == "task"]
     observations = [i for i in intervals if i.category == "observation"]
-    finished = next((r["msg"] for r in records if r["msg"].get("type") == "run_finished"), None)
+
+    def ended(interval: _Interval) -> float:
+        return interval.end_s if interval.end_s is not None else end_s
 
     # Attribute each observation to the task step it served: the one running (suspended) or
-    # waiting when it happened, that is the first task step ending after it starts.
-    per_step: list[dict[str, float]] = [{"verify": 0.0, "search": 0.0} for _ in tasks]
+    # waiting when it happened, that is the first task step ending after it ends.
+    per_step: list[dict[str, float]] = [{"verify": 0.0, "search": 0.0} for _ in tasks_run]
+    after_last = {"verify": 0.0, "search": 0.0}
     for obs in observations:
-        end = obs.end_s if obs.end_s is not None else end_s
-        idx = next(
-            (k for k, t in enumerate(tasks) if (t.end_s if t.end_s is not None else end_s) >= end),
-            None,
-        )
-        if idx is not None:
-            per_step[idx][obs.name] = per_step[idx].get(obs.name, 0.0) + (end - obs.start_s)
+        end = ended(obs)
+        idx = next((k for k, t in enumerate(tasks_run) if ended(t) >= end), None)
+        bucket = per_step[idx] if idx is not None else after_last
+        bucket[obs.name] = bucket.get(obs.name, 0.0) + (end - obs.start_s)
     steps: list[StepTime] = []
-    overruns = 0
-    for task, extra in zip(tasks, per_step, strict=True):
-        end = task.end_s if task.end_s is not None else end_s
+    for task, extra in zip(tasks_run, per_step, strict=True):
+        end = ended(task)
         inside = sum(
-            (min(o.end_s or end_s, end) - max(o.start_s, task.start_s))
+            (min(ended(o), end) - max(o.start_s, task.start_s))
             for o in observations
-            if o.start_s < end and (o.end_s or end_s) > task.start_s
+            if o.start_s < end and ended(o) > task.start_s
         )
         task_s = max(0.0, (end - task.start_s) - inside)
-        if task.max_s is not None and end - task.start_s > task.max_s + 1e-6:
-            overruns += 1
         label = f"{task.name}({', '.join(a for a in task.args if a != 'here')})"
         steps.append(
             StepTime(label, round(task_s, 3), round(extra["verify"], 3), round(extra["search"], 3))
         )
+    if any(after_last.values()):
+        steps.append(
+            StepTime(
+                "after the last task step",
+                0.0,
+                round(after_last["verify"], 3),
+                round(after_last["search"], 3),
+            )
+        )
+    overruns = sum(
+        1 for i in intervals if i.max_s is not None and ended(i) - i.start_s > i.max_s + 1e-6
+    )
+    wanted = set(tasks)
+    delivered = {
+        t.args[0]
+        for t in tasks_run
+        if t.name == "place"
+        and t.end_s is not None
+        and not t.failed
+        and tuple(t.args[:2]) in wanted
+    }
+    destination = dict(tasks)
+    undone = tuple(
+        sorted(
+            b
+            for b in delivered
+            if final_places is not None and final_places.get(b) != destination[b]
+        )
+    )
+    if undone:
+        reason += f"; at the end {', '.join(undone)} had been moved off its destination"
     counts = Counter(o.name for o in observations)
     plans = sum(1 for r in records if r["msg"].get("type") == "task_sequence")
+    finished = next((r["msg"] for r in records if r["msg"].get("type") == "run_finished"), None)
     return RunMetrics(
         scheme=scheme,
         seed=seed,
-        success=bool(finished and finished["success"]),
-        deliveries=len(finished["delivered"]) if finished else 0,
-        deliveries_planned=deliveries_planned,
+        success=outcome is Outcome.SUCCEEDED,
+        deliveries=len(delivered),
+        deliveries_planned=len(tasks),
         path_length_m=round(path_length_m, 3),
         total_time_s=round(finished["t_s"] if finished else end_s, 3),
         task_time_s=round(sum(s.task_s for s in steps), 3),
         verify_time_s=round(sum(s.verify_s for s in steps), 3),
         search_time_s=round(sum(s.search_s for s in steps), 3),
-        failed_task_behaviors=sum(1 for t in tasks if t.failed),
+        failed_task_behaviors=sum(1 for t in tasks_run if t.failed),
         observations=dict(sorted(counts.items())),
         replans=max(0, plans - 1),
         deadline_overruns=overruns,
         messages=messages,
         steps=tuple(steps),
-        reason=finished["reason"] if finished else "did not finish",
-        outcome=(("succeeded" if finished["success"] else "failed") if finished else "capped"),
+        reason=reason,
+        outcome=str(outcome),
+        undone=undone,
     )

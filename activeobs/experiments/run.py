@@ -26,16 +26,19 @@ from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner, make_planner
 from activeobs.runtime.agent import Agent
-from activeobs.runtime.bus import InProcessBus
-from activeobs.runtime.runner import RunOutcome, Runtime
+from activeobs.runtime.bus import DeliveryError, InProcessBus, LivelockError
+from activeobs.runtime.outcome import Outcome
+from activeobs.runtime.remote import RemoteAgentError
+from activeobs.runtime.runner import AgentHookError, RunOutcome, Runtime, StuckRuntimeError
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.runtime.trace import TraceRecorder
 from activeobs.scenario.schema import Scenario
-from activeobs.schemes.base import ObservationScheme
+from activeobs.schemes.base import Admission, ObservationScheme
 from activeobs.schemes.registry import get_scheme
 from activeobs.sim.registry import make
 
 TASK_BEHAVIORS = ("goto_shelf", "goto_table", "fetch", "place")
+CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,13 @@ def build_agents(
             decay,
             threshold=threshold,
             search_order=scenario.effective_search_order(),
+            search_fallback=scenario.search_fallback(),
         ),
-        SchedulerAgent(services, safety_margin_s=scenario.scheduling.safety_margin_s),
+        SchedulerAgent(
+            services,
+            safety_margin_s=scenario.scheduling.safety_margin_s,
+            admission=scheme.admission or Admission(scenario.scheduling.admission),
+        ),
     ]
     limits = {
         ObservationKind.VERIFY: scenario.limits.verify_s,
@@ -144,7 +152,11 @@ def build_agents(
                 decay,
                 services,
                 threshold=threshold,
-                max_detour_s=scenario.scheduling.max_detour_s,
+                max_detour_s=(
+                    scenario.scheduling.max_detour_s
+                    if scheme.max_detour_s is None
+                    else scheme.max_detour_s
+                ),
                 limit_s=limits[kind],
             )
         )
@@ -167,6 +179,7 @@ def run_scenario(
     trace_feedback: bool = True,
     host: Callable[[list[Agent]], list[Agent]] | None = None,
     wall_clock_speedup: float | None = None,
+    record_crash: bool = True,
 ) -> RunArtifacts:
     """Run one scheme on one scenario. Pass a `context` to share set-up between runs.
 
@@ -174,7 +187,8 @@ def run_scenario(
     (`activeobs.runtime.remote`); the robot bridge stays with the simulator.
     `wall_clock_speedup` runs on wall time instead of virtual time, as with a real robot (the
     simulator then moves `speedup` times faster than real time); such runs are not
-    reproducible to the byte.
+    reproducible to the byte. An agent that raises ends the run as CRASHED with the error in
+    its reason, unless `record_crash` is False: then the error propagates.
     """
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
@@ -199,8 +213,16 @@ def run_scenario(
         world=sim,
         tick_s=scenario.scheduling.tick_s,
         max_time_s=max_time_s,
+        stall_after_s=scenario.scheduling.stall_after_s,
     )
-    outcome = runtime.run()
+    try:
+        outcome = runtime.run()
+    except CRASHES as exc:
+        if not record_crash:
+            raise
+        # A bug, not a result: recorded with what was traced up to it, so that a batch of
+        # runs goes on and the crash is counted and can be read.
+        outcome = RunOutcome(None, clock.now_s(), bus.delivered, f"crashed: {exc}", Outcome.CRASHED)
     records = recorder.records()
     metrics = compute_metrics(
         records,
@@ -209,7 +231,10 @@ def run_scenario(
         path_length_m=sim.ground_truth.odometry_m(),
         end_s=outcome.end_s,
         messages=outcome.messages,
-        deliveries_planned=len(scenario.tasks),
+        tasks=tuple((t.book, t.to) for t in scenario.tasks),
+        outcome=outcome.outcome,
+        reason=outcome.reason,
+        final_places=sim.ground_truth.book_places(),
     )
     trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
     decision = next(a for a in local if isinstance(a, TaskDecisionAgent))

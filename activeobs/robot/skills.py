@@ -54,6 +54,22 @@ class SkillState(StrEnum):
         return self in (SkillState.SUCCEEDED, SkillState.FAILED, SkillState.CANCELED)
 
 
+class FailureKind(StrEnum):
+    """Why a skill failed. Only ABSENT says something about where objects are."""
+
+    ABSENT = "absent"  # the object is not where the goal says
+    NOT_AT_PLACE = "not_at_place"  # the robot is not where the skill must start
+    UNREACHABLE = "unreachable"  # no collision-free path to the goal
+    FULL = "full"  # the place has no free slot
+    FAULT = "fault"  # the skill itself failed (navigation aborted, grasp or place failed)
+    INVALID = "invalid"  # the goal cannot run now (already holding, nothing held, bad names)
+
+    @property
+    def transient(self) -> bool:
+        """Trying the same goal again may succeed."""
+        return self is FailureKind.FAULT
+
+
 class MarkerSighting(msgspec.Struct, frozen=True):
     """A marker seen by a scan, with the place whose surface it was on."""
 
@@ -91,6 +107,7 @@ class SkillResult(msgspec.Struct, frozen=True, tag="result"):
     elapsed_s: float
     distance_m: float
     scan: ScanReport | None = None
+    failure: FailureKind | None = None  # set when `state` is FAILED
 
 
 SkillEvent = SkillFeedback | SkillResult

@@ -55,6 +55,11 @@ class Agent:
         """False only when `on_idle` would do nothing now."""
         return True
 
+    def waiting_for(self) -> str:
+        """What this agent waits for now, in words, for the report on a stalled run ("" when
+        it waits for nothing). Agents override it; it must not change anything."""
+        return ""
+
     def begin_tick(self, now_s: float) -> Callable[[], None] | None:
         """For agents in other processes: start the tick and return what completes it, so
         that several agents tick at once. None: tick synchronously."""

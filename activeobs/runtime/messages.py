@@ -84,6 +84,7 @@ class StepStatus(msgspec.Struct, frozen=True, tag="step_status"):
     state: StepState
     t_s: float
     reason: str = ""
+    failure: str = ""  # FAILED: an activeobs.robot.skills.FailureKind value, or "" (canceled)
 
 
 class StepCommand(msgspec.Struct, frozen=True, tag="step_command"):
@@ -94,11 +95,37 @@ class StepCommand(msgspec.Struct, frozen=True, tag="step_command"):
     reason: str = ""
 
 
+class GivenUp(msgspec.Struct, frozen=True):
+    """A task the robot gave up, and why."""
+
+    task: str  # the object whose task it was
+    reason: str
+    t_s: float
+
+
 class RunFinished(msgspec.Struct, frozen=True, tag="run_finished"):
     t_s: float
     success: bool
     delivered: tuple[str, ...]
     reason: str
+    given_up: tuple[GivenUp, ...] = ()
+
+
+class AgentWait(msgspec.Struct, frozen=True):
+    """One agent at the end of a stalled run: what it waits for, what it last said."""
+
+    agent: str
+    waiting_for: str
+    last_topic: str
+    last_t_s: float
+
+
+class RunStalled(msgspec.Struct, frozen=True, tag="run_stalled"):
+    """The runtime's watchdog: the robot idled `idle_s` with the run unfinished."""
+
+    t_s: float
+    idle_s: float
+    agents: tuple[AgentWait, ...]
 
 
 # --- observation ------------------------------------------------------------------------------
@@ -174,6 +201,15 @@ class ScheduleRelease(msgspec.Struct, frozen=True, tag="schedule_release"):
     t_s: float
 
 
+class SchedulePreempt(msgspec.Struct, frozen=True, tag="schedule_preempt"):
+    """The scheduler takes the robot back. `soft`: finish the place being observed first."""
+
+    request_id: str
+    reason: str
+    soft: bool
+    t_s: float
+
+
 # --- robot skill bridge -----------------------------------------------------------------------
 
 
@@ -203,6 +239,13 @@ class BridgedFeedback(msgspec.Struct, frozen=True, tag="bridged_feedback"):
 class BridgedResult(msgspec.Struct, frozen=True, tag="bridged_result"):
     result: SkillResult
     goal: SkillGoal
+
+
+class RobotPose(msgspec.Struct, frozen=True, tag="robot_pose"):
+    """The robot's pose while no goal runs: at start, before any feedback."""
+
+    t_s: float
+    pose: Pose2D
 
 
 # --- trace ------------------------------------------------------------------------------------
@@ -239,6 +282,7 @@ Payload = (
     | StepStatus
     | StepCommand
     | RunFinished
+    | RunStalled
     | ObservationNeed
     | ObservationAssignment
     | ObservationWithdrawal
@@ -246,11 +290,13 @@ Payload = (
     | ScheduleRequest
     | ScheduleReply
     | ScheduleRelease
+    | SchedulePreempt
     | SkillRequest
     | SkillControl
     | SkillStateUpdate
     | BridgedFeedback
     | BridgedResult
+    | RobotPose
     | BehaviorEvent
     | Decision
 )

@@ -58,6 +58,7 @@ class HostReply(msgspec.Struct, frozen=True):
     # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle.
     tick_at_s: float | None = None
     wants_idle: bool = True
+    waiting_for: str = ""  # the agent's own words, for the report on a stalled run
     schema_version: int = SCHEMA_VERSION
 
 
@@ -162,6 +163,7 @@ class AgentHost:
                 request.call_id, self.agent.name, error=f"{type(exc).__name__}: {exc} ({what})"
             )
         tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
+        waiting_for = self.agent.waiting_for()
         if request.kind != "start":
             return HostReply(
                 request.call_id,
@@ -169,6 +171,7 @@ class AgentHost:
                 outbox=tuple(bus.outbox),
                 tick_at_s=tick_at_s,
                 wants_idle=wants_idle,
+                waiting_for=waiting_for,
             )
         kind = type(self.agent)
         hooks = tuple(
@@ -182,6 +185,7 @@ class AgentHost:
             tuple(bus.outbox),
             tick_at_s=tick_at_s,
             wants_idle=wants_idle,
+            waiting_for=waiting_for,
         )
 
     def _dispatch(self, request: HostRequest) -> None:
@@ -263,6 +267,7 @@ class RemoteAgent(Agent):
         self._hooks: frozenset[str] = frozenset()
         self._tick_at_s: float | None = None
         self._wants_idle = True
+        self._waiting_for = ""
         self.calls_made = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
@@ -284,6 +289,7 @@ class RemoteAgent(Agent):
                 )
             self._tick_at_s = reply.tick_at_s
             self._wants_idle = reply.wants_idle
+            self._waiting_for = reply.waiting_for
             return reply
 
         return finish
@@ -350,6 +356,9 @@ class RemoteAgent(Agent):
             return lambda: None
         waiter = self._begin(kind)
         return lambda: self._apply(waiter())
+
+    def waiting_for(self) -> str:
+        return self._waiting_for  # as of its last call
 
     def stop(self) -> None:
         self._apply(self._call("stop"))

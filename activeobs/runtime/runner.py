@@ -4,6 +4,11 @@ Each step: move virtual time to the next tick or the next simulator event, which
 let agents see the new time (`on_tick`); deliver every message; then let agents decide on the
 settled state (`on_idle`) until nobody has anything more to say. An exception in an agent ends
 the run with a report naming the agent and the message.
+
+A watchdog ends a run that cannot progress: when the robot has run no goal for `stall_after_s`
+and the run is not finished, nothing that happens later will move it (agents wait for each
+other, or for knowledge no one is getting). The run then stops as stalled, with what each agent
+says it waits for and the last thing it published, instead of idling to the time cap.
 """
 
 from __future__ import annotations
@@ -17,7 +22,8 @@ from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import DeliveryError, InProcessBus, LivelockError
-from activeobs.runtime.messages import Envelope, RunFinished
+from activeobs.runtime.messages import AgentWait, Envelope, RunFinished, RunStalled
+from activeobs.runtime.outcome import Outcome
 
 
 class VirtualWorld(Protocol):
@@ -26,6 +32,10 @@ class VirtualWorld(Protocol):
     def advance(self, until_s: float) -> object: ...
 
     def next_event_s(self) -> float | None: ...
+
+    def robot_busy(self) -> bool:
+        """A goal is running on the robot."""
+        ...
 
 
 class AgentHookError(RuntimeError):
@@ -37,8 +47,8 @@ class AgentHookError(RuntimeError):
         super().__init__(f"agent {agent!r} failed in {hook}: {type(cause).__name__}: {cause}")
 
 
-class RunStalledError(RuntimeError):
-    pass
+class StuckRuntimeError(RuntimeError):
+    """Messages that never stop, or time that cannot move: a bug in an agent or a world."""
 
 
 @dataclass(frozen=True)
@@ -47,10 +57,12 @@ class RunOutcome:
     end_s: float
     messages: int
     reason: str
+    outcome: Outcome
+    stalled: RunStalled | None = None
 
     @property
     def success(self) -> bool:
-        return self.finished is not None and self.finished.success
+        return self.outcome is Outcome.SUCCEEDED
 
 
 @contextmanager
@@ -73,6 +85,7 @@ class Runtime:
         world: VirtualWorld,
         tick_s: float,
         max_time_s: float,
+        stall_after_s: float = 120.0,
         max_idle_rounds: int = 50,
     ) -> None:
         names = [a.name for a in agents]
@@ -85,14 +98,46 @@ class Runtime:
         self._tick_s = tick_s
         self._max_time_s = max_time_s
         self._max_idle_rounds = max_idle_rounds
+        self._stall_after_s = stall_after_s
         self._finished: RunFinished | None = None
+        self._stalled: RunStalled | None = None
+        self._idle_since_s: float | None = None
+        self._last_said: dict[str, tuple[str, float]] = {}
 
     def _on_finished(self, envelope: Envelope) -> None:
         if isinstance(envelope.payload, RunFinished) and self._finished is None:
             self._finished = envelope.payload
 
+    def _on_any(self, envelope: Envelope) -> None:
+        if not envelope.topic.startswith(("trace/", topics.ROBOT_FEEDBACK)):
+            self._last_said[envelope.sender] = (envelope.topic, envelope.t_s)
+
+    @property
+    def _done(self) -> bool:
+        return self._finished is not None or self._stalled is not None
+
+    def _watch(self, now_s: float) -> None:
+        """Stop the run once the robot has idled `stall_after_s` with nothing left to wait for."""
+        if self._world.robot_busy() or self._bus.pending():
+            self._idle_since_s = None
+            return
+        if self._idle_since_s is None:
+            self._idle_since_s = now_s
+            return
+        idle_s = now_s - self._idle_since_s
+        if idle_s < self._stall_after_s:
+            return
+        waits = []
+        for agent in self._agents:
+            topic, t_s = self._last_said.get(agent.name, ("", 0.0))
+            waits.append(AgentWait(agent.name, agent.waiting_for(), topic, t_s))
+        self._stalled = RunStalled(now_s, idle_s, tuple(waits))
+        self._bus.publish(topics.RUN_STALLED, self._stalled, sender="runtime")
+        self._bus.dispatch()
+
     def run(self) -> RunOutcome:
         self._bus.subscribe(topics.RUN_FINISHED, self._on_finished, subscriber="runtime")
+        self._bus.subscribe("**", self._on_any, subscriber="runtime")
         for agent in self._agents:
             agent.attach(self._bus, self._clock)
         for agent in self._agents:
@@ -107,25 +152,32 @@ class Runtime:
             with _naming(agent, "stop"):
                 agent.stop()
         end = self._clock.now_s()
-        if self._finished is None:
-            return RunOutcome(None, end, self._bus.delivered, f"stopped at the limit {end:.0f} s")
-        return RunOutcome(self._finished, end, self._bus.delivered, self._finished.reason)
+        delivered = self._bus.delivered
+        if self._finished is not None:
+            outcome = Outcome.SUCCEEDED if self._finished.success else Outcome.FAILED
+            return RunOutcome(self._finished, end, delivered, self._finished.reason, outcome)
+        if self._stalled is not None:
+            reason = stall_summary(self._stalled)
+            return RunOutcome(None, end, delivered, reason, Outcome.STALLED, self._stalled)
+        reason = f"stopped by the time cap at {end:.0f} s while still working"
+        return RunOutcome(None, end, delivered, reason, Outcome.CAPPED)
 
     def _run_wall(self, clock: WallClock) -> None:
         """Real time: the robot moves on its own; agents see it every tick."""
         next_s = clock.now_s()
-        while self._finished is None and clock.now_s() < self._max_time_s:
+        while not self._done and clock.now_s() < self._max_time_s:
             next_s += self._tick_s
             clock.sleep_until(next_s)
             now = clock.now_s()
             self._world.advance(now)
             self._all("tick", now)
             self._settle()
+            self._watch(now)
 
     def _run_virtual(self, clock: VirtualClock) -> None:
         """Virtual time: jump to the next tick or simulator event, whichever comes first."""
         stalled = 0
-        while self._finished is None:
+        while not self._done:
             now = clock.now_s()
             if now >= self._max_time_s:
                 break
@@ -135,11 +187,12 @@ class Runtime:
                 target = max(upcoming, now)
             stalled = stalled + 1 if target <= now else 0
             if stalled > 1000:
-                raise RunStalledError(f"virtual time is stuck at {now:.3f} s")
+                raise StuckRuntimeError(f"virtual time is stuck at {now:.3f} s")
             self._world.advance(target)
             clock.advance_to(target)
             self._all("tick", target)
             self._settle()
+            self._watch(target)
 
     def _all(self, hook: str, now_s: float) -> None:
         """Tick (or idle) every agent in order. Agents in other processes are started first
@@ -173,4 +226,13 @@ class Runtime:
             if self._bus.pending() == 0:
                 return
             self._bus.dispatch()
-        raise RunStalledError(f"agents did not settle at t={now:.2f} s")
+        raise StuckRuntimeError(f"agents did not settle at t={now:.2f} s")
+
+
+def stall_summary(stalled: RunStalled) -> str:
+    """One line: how long the robot idled and who waits for what."""
+    waits = "; ".join(f"{w.agent}: {w.waiting_for}" for w in stalled.agents if w.waiting_for)
+    return (
+        f"stalled: the robot idled {stalled.idle_s:.0f} s with the run unfinished"
+        f"{' - ' + waits if waits else ''}"
+    )

@@ -8,11 +8,14 @@ from activeobs.robot.skills import SkillGoal, SkillResult
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
+    BridgedFeedback,
     BridgedResult,
+    RobotPose,
     SkillControl,
     SkillRequest,
     SkillStateUpdate,
 )
+from activeobs.world.pose import Pose2D
 
 ResultHandler = Callable[[SkillResult], None]
 StateHandler = Callable[[SkillStateUpdate], None]
@@ -60,3 +63,25 @@ class SkillClient:
         handler = self._on_state.get(msg.goal_id)
         if handler is not None:
             handler(msg)
+
+
+class PoseWatch:
+    """The robot's last known pose, from the start announcement, feedback and results."""
+
+    def __init__(self, agent: Agent) -> None:
+        self._agent = agent
+        self.pose: Pose2D | None = None
+
+    def start(self) -> None:
+        self._agent.on_payload(topics.ROBOT_POSE, RobotPose, self._on_pose)
+        self._agent.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
+        self._agent.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
+
+    def _on_pose(self, msg: RobotPose) -> None:
+        self.pose = msg.pose
+
+    def _on_feedback(self, msg: BridgedFeedback) -> None:
+        self.pose = msg.feedback.pose
+
+    def _on_result(self, msg: BridgedResult) -> None:
+        self.pose = msg.result.pose

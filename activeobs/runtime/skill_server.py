@@ -6,7 +6,10 @@ This is the only component that holds the backend; in a distributed run it lives
 
 from __future__ import annotations
 
+import msgspec
+
 from activeobs.robot.skills import (
+    FailureKind,
     RobotSkills,
     SkillError,
     SkillFeedback,
@@ -19,6 +22,7 @@ from activeobs.runtime.agent import Agent
 from activeobs.runtime.messages import (
     BridgedFeedback,
     BridgedResult,
+    RobotPose,
     SkillControl,
     SkillRequest,
     SkillStateUpdate,
@@ -36,6 +40,7 @@ class SkillServer(Agent):
     def on_start(self) -> None:
         self.on_payload(topics.ROBOT_GOAL, SkillRequest, self._on_goal)
         self.on_payload(topics.ROBOT_CONTROL, SkillControl, self._on_control)
+        self.publish(topics.ROBOT_POSE, RobotPose(self.now_s(), self._backend.pose()))
 
     def on_tick(self, now_s: float) -> None:
         self.pump()
@@ -53,16 +58,7 @@ class SkillServer(Agent):
                 )
                 self.publish(topics.ROBOT_FEEDBACK, BridgedFeedback(fb, goal))
             else:
-                result = SkillResult(
-                    client_id,
-                    event.t_s,
-                    event.state,
-                    event.reason,
-                    event.pose,
-                    event.elapsed_s,
-                    event.distance_m,
-                    event.scan,
-                )
+                result = msgspec.structs.replace(event, goal_id=client_id)
                 self.publish(topics.ROBOT_RESULT, BridgedResult(result, goal))
 
     def _on_goal(self, request: SkillRequest) -> None:
@@ -72,7 +68,14 @@ class SkillServer(Agent):
         except SkillError as exc:
             pose = self._backend.pose()
             result = SkillResult(
-                request.goal_id, self.now_s(), SkillState.FAILED, str(exc), pose, 0.0, 0.0
+                request.goal_id,
+                self.now_s(),
+                SkillState.FAILED,
+                str(exc),
+                pose,
+                0.0,
+                0.0,
+                failure=FailureKind.INVALID,
             )
             self.publish(topics.ROBOT_RESULT, BridgedResult(result, request.goal))
             return

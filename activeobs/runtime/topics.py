@@ -11,6 +11,7 @@ KNOWLEDGE_STALE = "knowledge/stale"
 
 PLAN_SEQUENCE = "plan/sequence"
 RUN_FINISHED = "run/finished"
+RUN_STALLED = "run/stalled"
 
 STEP_STATUS = "task/status"
 
@@ -26,6 +27,7 @@ ROBOT_CONTROL = "robot/control"
 ROBOT_FEEDBACK = "robot/feedback"
 ROBOT_RESULT = "robot/result"
 ROBOT_STATE = "robot/state"
+ROBOT_POSE = "robot/pose"  # where the robot is, when no goal reports it (at start)
 
 TRACE_BEHAVIOR = "trace/behavior"
 TRACE_DECISION = "trace/decision"

@@ -26,6 +26,7 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
         *_check_readers(scenario),
         *_check_tasks(scenario),
         *_check_search_order(scenario),
+        *_check_capacity(scenario),
         *_check_timing(scenario),
         *check_layout(scenario),
     ]
@@ -182,20 +183,10 @@ def _check_tasks(scenario: Scenario) -> list[Problem]:
 
 def _check_search_order(scenario: Scenario) -> list[Problem]:
     problems: list[Problem] = []
-    tables = set(scenario.tables())
     first_at: dict[str, int] = {}
     for index, place in enumerate(scenario.search_order):
         loc = ("search_order", index)
-        if place in tables:
-            problems.append(
-                Problem(
-                    loc,
-                    f"{place} is a table; expected shelves only (one of: "
-                    f"{', '.join(scenario.shelves())})",
-                )
-            )
-        else:
-            problems += _place_problem(scenario, loc, place)
+        problems += _place_problem(scenario, loc, place)
         if place in first_at:
             problems.append(
                 Problem(
@@ -226,6 +217,45 @@ def _check_timing(scenario: Scenario) -> list[Problem]:
                     ("durations", duration_key),
                     f"{what} takes {duration_s:g} s; expected at most limits.{limit_key} = "
                     f"{limit_s:g} s, or every one would overrun its maximum execution time",
+                )
+            )
+    return problems
+
+
+def _check_capacity(scenario: Scenario) -> list[Problem]:
+    """No place starts overfull, and every destination has room for what is delivered to it."""
+    capacity = {f.name: f.capacity for f in scenario.world.furniture}
+    problems: list[Problem] = []
+    lying: dict[str, list[str]] = {}
+    for index, book in enumerate(scenario.books):
+        if book.place not in capacity:
+            continue  # reported as an unknown place
+        here = lying.setdefault(book.place, [])
+        here.append(book.name)
+        if len(here) == capacity[book.place] + 1:
+            problems.append(
+                Problem(
+                    ("books", index, "place"),
+                    f"{book.place} has {capacity[book.place]} slot(s) and {book.name} would be "
+                    f"book {len(here)} on it; expected at most {capacity[book.place]} books there "
+                    "(or more `slots`)",
+                )
+            )
+    moved = {task.book for task in scenario.tasks}
+    incoming: dict[str, int] = {}
+    for index, task in enumerate(scenario.tasks):
+        if task.to not in capacity:
+            continue
+        incoming[task.to] = incoming.get(task.to, 0) + 1
+        staying = [b for b in lying.get(task.to, []) if b not in moved]
+        if incoming[task.to] + len(staying) == capacity[task.to] + 1:
+            already = f" besides {len(staying)} book(s) already there" if staying else ""
+            problems.append(
+                Problem(
+                    ("tasks", index, "to"),
+                    f"{task.to} has {capacity[task.to]} slot(s): {incoming[task.to]} deliveries"
+                    f"{already} do not fit; expected at most {capacity[task.to] - len(staying)} "
+                    "deliveries there (or more `slots`)",
                 )
             )
     return problems

@@ -7,7 +7,7 @@ overlapping furniture, a start pose inside a shelf...) live in `activeobs.scenar
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
@@ -209,6 +209,13 @@ class Scheduling(_Model):
         30.0, description="an opportunistic observation may cost at most this much extra time"
     )
     tick_s: Positive = Field(0.5, description="virtual time between feedback messages")
+    stall_after_s: Annotated[float, Field(gt=0.0, le=86400.0)] = Field(
+        120.0, description="a run whose robot idles this long, unfinished, is stalled"
+    )
+    admission: Literal["paper", "deadline-safe"] = Field(
+        "deadline-safe",
+        description="Algorithm 4 as in the paper, or with the way back and a margin",
+    )
 
 
 class Scenario(_Model):
@@ -227,7 +234,7 @@ class Scenario(_Model):
     readers: Readers = Readers()
     tasks: tuple[Task, ...]
     search_order: tuple[Name, ...] = Field(
-        (), description="places visited by an exhaustive search; empty means every shelf"
+        (), description="places an exhaustive search visits first; then every other place"
     )
     scheduling: Scheduling = Scheduling()
 
@@ -244,4 +251,10 @@ class Scenario(_Model):
         return tuple(f.name for f in self.world.furniture if f.kind is FurnitureKind.TABLE)
 
     def effective_search_order(self) -> tuple[str, ...]:
+        """Where a search looks first, in order: `search_order`, or every shelf."""
         return self.search_order or self.shelves()
+
+    def search_fallback(self) -> tuple[str, ...]:
+        """Every other place a book can lie on: searched once the first places are covered."""
+        first = set(self.effective_search_order())
+        return tuple(p for p in (*self.shelves(), *self.tables()) if p not in first)

@@ -16,6 +16,13 @@ from activeobs.domain.behaviors import ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
 
 
+class Admission(StrEnum):
+    """How the scheduler admits an observation into a running task behavior (Algorithm 4)."""
+
+    PAPER = "paper"  # cost below limit - elapsed, never preempted: the paper's rule
+    DEADLINE_SAFE = "deadline-safe"  # also the way back and a margin; preempted if late
+
+
 class PreconditionGate(StrEnum):
     MISSING = "missing"  # act on any believed fact; observe only when it is missing
     CONFIDENT = "confident"  # act only on facts at or above the confidence threshold
@@ -54,6 +61,9 @@ class ObservationScheme:
     #: Knowledge is initialised from ground truth (the oracle only).
     reads_ground_truth = False
     gate = PreconditionGate.MISSING
+    #: Overrides of the scenario's scheduling settings (None: the scenario's).
+    max_detour_s: float | None = None
+    admission: Admission | None = None
 
     def offline_observations(
         self, steps: tuple[TaskStep, ...], knowledge: Confidence, now_s: float, threshold: float

@@ -43,3 +43,4 @@ class GoalRecord:
     run: Run | None = None
     target: Pose2D | None = None  # navigation only
     book_found: bool = False  # fetch only: the book was there when the fetch began
+    abort_at_s: float | None = None  # navigation only: an injected fault stops it here

@@ -20,6 +20,7 @@ from typing import Any
 import msgspec
 
 from activeobs.robot.skills import (
+    FailureKind,
     FetchGoal,
     NavigateGoal,
     ScanGoal,
@@ -73,8 +74,12 @@ class LibrarySim:
         streams = RandomStreams.from_seed(self._seed)
         self._now_s = 0.0
         self._ledger = BookLedger(self._floorplan, scenario.books)
+        self._destinations = {task.book: task.to for task in scenario.tasks}
+        self._delivered: set[str] = set()  # books the robot put on their destination
         self._body = RobotBody(self._floorplan.start_pose)
-        self._readers = ReaderSchedule(scenario.readers, scenario.shelves(), streams.readers)
+        self._readers = ReaderSchedule(
+            scenario.readers, scenario.shelves(), streams.readers, self._is_spared
+        )
         self._sensor = MarkerSensor(
             self._floorplan,
             self._camera,
@@ -83,6 +88,7 @@ class LibrarySim:
             streams.sensing,
         )
         self._duration_rng = streams.durations
+        self._fault_rng = streams.faults
         self._goals: dict[str, GoalRecord] = {}
         self._active: GoalRecord | None = None
         self._goal_count = 0
@@ -284,10 +290,12 @@ class LibrarySim:
             record.run = Run(self._now_s, primitives, scan_s)
         elif isinstance(goal, FetchGoal):
             problem = self._not_at(goal.place)
+            failure = FailureKind.NOT_AT_PLACE
             if problem is None and self._ledger.holding is not None:
                 problem = f"already holding {self._ledger.holding}"
+                failure = FailureKind.INVALID
             if problem is not None:
-                self._finish(record, SkillState.FAILED, problem)
+                self._finish(record, SkillState.FAILED, problem, failure=failure)
                 return
             durations = self._scenario.durations
             record.book_found = self._ledger.place_of(goal.book) == goal.place
@@ -295,10 +303,12 @@ class LibrarySim:
             record.run = Run(self._now_s, (), self._jitter(nominal_s))
         else:
             problem = self._not_at(goal.place)
+            failure = FailureKind.NOT_AT_PLACE
             if problem is None and self._ledger.holding is None:
                 problem = "not holding a book"
+                failure = FailureKind.INVALID
             if problem is not None:
-                self._finish(record, SkillState.FAILED, problem)
+                self._finish(record, SkillState.FAILED, problem, failure=failure)
                 return
             record.run = Run(self._now_s, (), self._jitter(self._scenario.durations.place_s))
 
@@ -308,16 +318,26 @@ class LibrarySim:
         try:
             path = self._planner.plan(self._body.pose.xy(), target.xy())
         except NoPathError as exc:
-            self._finish(record, SkillState.FAILED, exc.reason)
+            self._finish(record, SkillState.FAILED, exc.reason, failure=FailureKind.UNREACHABLE)
             return
         primitives = self._motion.primitives(self._body.pose, path, target.yaw_rad)
         record.run = Run(self._now_s, primitives, 0.0)
+        record.abort_at_s = None
+        if self._fault(self._scenario.faults.navigation_abort):
+            # Somewhere along the way, never at the very start or end.
+            fraction = 0.1 + 0.8 * float(self._fault_rng.random())
+            record.abort_at_s = self._now_s + fraction * (record.run.end_s - self._now_s)
 
     def _complete(self, record: GoalRecord) -> None:
         """The active goal's run has just ended (now == its end time)."""
         goal = record.goal
         if isinstance(goal, NavigateGoal):
-            self._finish(record, SkillState.SUCCEEDED, "arrived")
+            if record.abort_at_s is not None:
+                self._finish(
+                    record, SkillState.FAILED, "navigation aborted", failure=FailureKind.FAULT
+                )
+            else:
+                self._finish(record, SkillState.SUCCEEDED, "arrived")
         elif isinstance(goal, ScanGoal):
             outcome = self._sensor.scan(self._body.pose, self._now_s, self._ledger)
             self._log.append(
@@ -336,20 +356,32 @@ class LibrarySim:
         else:
             slot = self._ledger.free_slot(goal.place)
             if slot is None:
-                self._finish(record, SkillState.FAILED, f"{goal.place} has no free slot")
+                self._finish(
+                    record,
+                    SkillState.FAILED,
+                    f"{goal.place} has no free slot",
+                    failure=FailureKind.FULL,
+                )
+                return
+            if self._fault(self._scenario.faults.place_failure):
+                self._finish(record, SkillState.FAILED, "place failed", failure=FailureKind.FAULT)
                 return
             book = self._ledger.holding
             self._ledger.put(goal.place)
+            if book is not None and self._destinations.get(book) == goal.place:
+                self._delivered.add(book)
             self._log.append("book_placed", self._now_s, book=book, place=goal.place, slot=slot)
             self._finish(record, SkillState.SUCCEEDED, f"placed {book} on {goal.place}")
 
     def _complete_fetch(self, record: GoalRecord, goal: FetchGoal) -> None:
         if not record.book_found:
             reason = f"{goal.book} is not on {goal.place}"
-            self._finish(record, SkillState.FAILED, reason)
+            self._finish(record, SkillState.FAILED, reason, failure=FailureKind.ABSENT)
         elif self._ledger.place_of(goal.book) != goal.place:
             reason = f"{goal.book} was taken from {goal.place} during the fetch"
-            self._finish(record, SkillState.FAILED, reason)
+            self._finish(record, SkillState.FAILED, reason, failure=FailureKind.ABSENT)
+        elif self._fault(self._scenario.faults.grasp_failure):
+            self._finish(record, SkillState.FAILED, "grasp failed", failure=FailureKind.FAULT)
         else:
             slot = self._ledger.slot_of(goal.book)
             self._ledger.pick(goal.book)
@@ -359,7 +391,13 @@ class LibrarySim:
             self._finish(record, SkillState.SUCCEEDED, f"holding {goal.book}")
 
     def _finish(
-        self, record: GoalRecord, state: SkillState, reason: str, scan: ScanReport | None = None
+        self,
+        record: GoalRecord,
+        state: SkillState,
+        reason: str,
+        scan: ScanReport | None = None,
+        *,
+        failure: FailureKind | None = None,
     ) -> None:
         if record.run is not None:
             self._stop_motion(record)
@@ -371,7 +409,15 @@ class LibrarySim:
         pose = self._body.pose
         self._emit(
             SkillResult(
-                record.goal_id, self._now_s, state, reason, pose, elapsed_s, record.distance_m, scan
+                record.goal_id,
+                self._now_s,
+                state,
+                reason,
+                pose,
+                elapsed_s,
+                record.distance_m,
+                scan,
+                failure,
             )
         )
         self._log.append(
@@ -390,7 +436,21 @@ class LibrarySim:
     def _active_end_s(self) -> float | None:
         if self._active is None or self._active.run is None:
             return None
+        if self._active.abort_at_s is not None:
+            return min(self._active.abort_at_s, self._active.run.end_s)
         return self._active.run.end_s
+
+    def robot_busy(self) -> bool:
+        """A goal is running (a suspended navigation alone is not)."""
+        return self._active is not None
+
+    def _fault(self, rate: float) -> bool:
+        """Whether an injected fault happens now; no draw when faults are off."""
+        return rate > 0.0 and float(self._fault_rng.random()) < rate
+
+    def _is_spared(self, book: str) -> bool:
+        """Readers leave a delivered book alone, if the scenario says so."""
+        return self._scenario.readers.spare_delivered and book in self._delivered
 
     def _move_to(self, t_s: float) -> None:
         """Bring the robot to time `t_s` along the active goal's motion."""

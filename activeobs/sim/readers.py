@@ -8,7 +8,7 @@ readers' stream therefore never depends on what the robot does.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,14 @@ LogRecord = dict[str, Any]
 class ReaderSchedule:
     """The time-ordered reader events of one run. At equal times scripted events come first."""
 
-    def __init__(self, readers: Readers, shelves: Sequence[str], rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        readers: Readers,
+        shelves: Sequence[str],
+        rng: np.random.Generator,
+        is_spared: Callable[[str], bool] = lambda book: False,
+    ) -> None:
+        self._is_spared = is_spared
         self._scripted: list[ReaderEvent] = sorted(readers.events, key=lambda e: e.t_s)
         self._next_scripted = 0
         stochastic = readers.stochastic
@@ -54,7 +61,7 @@ class ReaderSchedule:
         if scripted_s <= self._next_stochastic_s:
             event = self._scripted[self._next_scripted]
             self._next_scripted += 1
-            return _scripted_move(event, ledger)
+            return _scripted_move(event, ledger, self._is_spared)
         t_s = self._next_stochastic_s
         u_book, u_place = float(self._rng.random()), float(self._rng.random())
         self._next_stochastic_s = self._draw_gap(t_s)
@@ -64,9 +71,13 @@ class ReaderSchedule:
         self, t_s: float, u_book: float, u_place: float, ledger: BookLedger
     ) -> LogRecord:
         record: LogRecord = {"t_s": t_s, "source": "stochastic"}
-        candidates = [b for b in ledger.book_names if ledger.place_of(b) is not None]
+        candidates = [
+            b
+            for b in ledger.book_names
+            if ledger.place_of(b) is not None and not self._is_spared(b)
+        ]
         if not candidates:
-            return record | {"event": "reader_skip", "reason": "every book is held"}
+            return record | {"event": "reader_skip", "reason": "no book a reader may take"}
         book = pick(candidates, u_book)
         from_place = ledger.place_of(book)
         record |= {"book": book, "from": from_place}
@@ -80,7 +91,9 @@ class ReaderSchedule:
         return record | {"event": "reader_move", "slot": ledger.move(book, to_place)}
 
 
-def _scripted_move(event: ReaderEvent, ledger: BookLedger) -> LogRecord:
+def _scripted_move(
+    event: ReaderEvent, ledger: BookLedger, is_spared: Callable[[str], bool]
+) -> LogRecord:
     record: LogRecord = {
         "t_s": event.t_s,
         "source": "scripted",
@@ -92,6 +105,8 @@ def _scripted_move(event: ReaderEvent, ledger: BookLedger) -> LogRecord:
     reason: str | None = None
     if ledger.holding == event.book:
         reason = f"{event.book} is held by the robot"
+    elif is_spared(event.book):
+        reason = f"{event.book} was delivered; readers leave it alone"
     elif actual != event.from_place:
         reason = f"{event.book} is on {actual}, not on {event.from_place}"
     elif event.to_place == event.from_place:

@@ -1,7 +1,7 @@
 """Seeded random streams of one simulation run.
 
-One seed gives three independent streams, one per source of randomness, so that (for example) a
-scheme that scans more often does not change what the readers do under the same seed.
+One seed gives independent streams, one per source of randomness, so that (for example) a scheme
+that scans more often does not change what the readers do under the same seed.
 """
 
 from __future__ import annotations
@@ -20,14 +20,17 @@ class RandomStreams:
     readers: np.random.Generator
     sensing: np.random.Generator
     durations: np.random.Generator
+    faults: np.random.Generator
 
     @classmethod
     def from_seed(cls, seed: int) -> RandomStreams:
-        readers, sensing, durations = np.random.SeedSequence(seed).spawn(3)
+        # Spawned children depend only on their index: adding a stream keeps the others.
+        readers, sensing, durations, faults = np.random.SeedSequence(seed).spawn(4)
         return cls(
             np.random.default_rng(readers),
             np.random.default_rng(sensing),
             np.random.default_rng(durations),
+            np.random.default_rng(faults),
         )
 
 

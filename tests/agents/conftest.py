@@ -14,7 +14,7 @@ import pytest
 
 from activeobs.core.clock import VirtualClock
 from activeobs.domain.facts import Fact
-from activeobs.robot.skills import SkillResult, SkillState
+from activeobs.robot.skills import FailureKind, SkillResult, SkillState
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
@@ -118,10 +118,11 @@ class Harness:
         *,
         reason: str = "",
         result: SkillResult | None = None,
+        failure: FailureKind | None = None,
     ) -> None:
         """Play the robot: end the goal of `request` (`result` overrides the plain one)."""
         ended = result or SkillResult(
-            request.goal_id, self.clock.now_s(), state, reason, pose, 0.0, 0.0
+            request.goal_id, self.clock.now_s(), state, reason, pose, 0.0, 0.0, failure=failure
         )
         self.send(topics.ROBOT_RESULT, BridgedResult(ended, request.goal), sender="robot")
 

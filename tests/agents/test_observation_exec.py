@@ -30,6 +30,8 @@ from activeobs.runtime.messages import (
     ObservationOutcome,
     ObservationResult,
     ObservationWithdrawal,
+    RobotPose,
+    SchedulePreempt,
     ScheduleRelease,
     ScheduleReply,
     ScheduleRequest,
@@ -471,9 +473,9 @@ def test_preemption_cancels_the_robot_and_releases_it() -> None:
     answer(h, envelope)
     nav = last_goal(h)
     preempt = topics.schedule_preempt("observation_exec.verify")
-    h.send(preempt, request_of(envelope), sender="scheduler")
+    h.send(preempt, hard(request_of(envelope)), sender="scheduler")
     assert controls(h) == [(nav.goal_id, "cancel")]
-    h.send(preempt, request_of(envelope), sender="scheduler")  # once is enough
+    h.send(preempt, hard(request_of(envelope)), sender="scheduler")  # once is enough
     assert len(controls(h)) == 1
     h.finish_goal(nav, SkillState.CANCELED, Pose2D(7.0, 0.5), reason="canceled")
     [result] = outcomes(h)
@@ -490,7 +492,7 @@ def test_a_scan_cut_short_by_preemption_says_so() -> None:
     answer(h, envelope)
     arrive(h)
     scan_goal = last_goal(h)
-    h.send(topics.schedule_preempt("observation_exec.verify"), request_of(envelope))
+    h.send(topics.schedule_preempt("observation_exec.verify"), hard(request_of(envelope)))
     assert controls(h) == [(scan_goal.goal_id, "cancel")]
     h.finish_goal(scan_goal, SkillState.CANCELED, VIEW["shelf_v"], reason="canceled")
     [result] = outcomes(h)
@@ -503,19 +505,61 @@ def test_a_preemption_of_another_request_is_ignored() -> None:
     on_the_way(h, VERIFY_V, Pose2D(5.0, 0.0))
     envelope = asked(h)[0]
     answer(h, envelope)
-    stale = ScheduleRequest(
-        "observation_exec.verify/99",
-        "observation_exec.verify",
-        "verify-1",
-        VERIFY,
-        0.0,
-        8.0,
-        None,
-        False,
-        0.0,
-    )
+    stale = SchedulePreempt("observation_exec.verify/99", "the deadline", False, 0.0)
     h.send(topics.schedule_preempt("observation_exec.verify"), stale, sender="scheduler")
     assert controls(h) == []
+
+
+def test_a_soft_preemption_finishes_the_place_being_observed() -> None:
+    h = make(SEARCH)
+    h.send(topics.ROBOT_POSE, RobotPose(0.0, Pose2D(0.0, 0.0)), sender="robot")
+    h.send(
+        topics.observation_assign(SEARCH),
+        ObservationAssignment(
+            ObservationGoal(
+                "search-1",
+                SEARCH,
+                Fact("on", ("book_3", "?")),
+                ("shelf_b", "shelf_c"),
+                None,
+                True,
+            )
+        ),
+    )
+    envelope = asked(h)[0]
+    answer(h, envelope)
+    nav = last_goal(h)
+    h.send(
+        topics.schedule_preempt("observation_exec.search"),
+        SchedulePreempt(request_of(envelope).request_id, "plan p2 replaced p1.0", True, 0.0),
+        sender="scheduler",
+    )
+    assert controls(h) == []  # the drive to the first place goes on
+    h.finish_goal(nav, SkillState.SUCCEEDED, VIEW["shelf_b"])
+    scan_goal = last_goal(h)
+    h.finish_goal(
+        scan_goal,
+        SkillState.SUCCEEDED,
+        VIEW["shelf_b"],
+        result=SkillResult(
+            scan_goal.goal_id,
+            0.0,
+            SkillState.SUCCEEDED,
+            "scanned",
+            VIEW["shelf_b"],
+            0.0,
+            0.0,
+            ScanReport(0.0, VIEW["shelf_b"], (), ("shelf_b",)),
+        ),
+    )
+    [result] = outcomes(h)
+    assert result.result is RESULT.PARTIAL and "yielded to the plan" in result.reason
+    assert len(h.goals()) == 2  # no drive to shelf_c
+    assert releases(h) == [request_of(envelope).request_id]
+
+
+def hard(request: ScheduleRequest) -> SchedulePreempt:
+    return SchedulePreempt(request.request_id, "the deadline", False, 0.0)
 
 
 def test_a_withdrawal_while_running_cancels_and_aborts() -> None:

@@ -292,13 +292,14 @@ def test_an_exhausted_book_is_dropped_and_the_run_fails_without_it(make: Maker) 
     assert {s.missing for s in plans(h)[0].steps if s.missing} == {("book_3",)}
     h.send(topics.OBSERVATION_EXHAUSTED, exhausted("book_3"), sender="observation_decision")
     p2 = plans(h)[-1]
-    assert p2.plan_id == "p2" and "book_3 could not be found" in p2.reason
+    assert p2.plan_id == "p2" and "book_3 given up" in p2.reason
     assert delivered_books(p2) == ["book_1"] and not any(s.missing for s in p2.steps)
     run_through(h, p2)
     [done] = finished(h)
     assert not done.success
     assert done.delivered == ("book_1",)
-    assert "not delivered: book_3" in done.reason
+    assert [g.task for g in done.given_up] == ["book_3"]
+    assert done.reason.startswith("1 of 2 tasks done; given up: book_3: not found")
 
 
 def test_a_held_book_is_not_dropped(make: Maker) -> None:

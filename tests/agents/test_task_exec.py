@@ -6,7 +6,14 @@ from activeobs.agents.task_exec import TaskExecAgent
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact, on
 from activeobs.knowledge.decay import ExponentialDecay
-from activeobs.robot.skills import FetchGoal, NavigateGoal, PlaceGoal, SkillResult, SkillState
+from activeobs.robot.skills import (
+    FailureKind,
+    FetchGoal,
+    NavigateGoal,
+    PlaceGoal,
+    SkillResult,
+    SkillState,
+)
 from activeobs.runtime import topics
 from activeobs.runtime.messages import (
     BehaviorEvent,
@@ -221,7 +228,13 @@ def test_a_failed_fetch_denies_the_fact_and_asks_for_a_search() -> None:
     h = make("fetch", ActiveScheme(), CONFIDENT)
     dispatch(h, FETCH)
     h.at(20.0)
-    h.finish_goal(h.goals()[0], SkillState.FAILED, HERE, reason="book_2 is not on shelf_2")
+    h.finish_goal(
+        h.goals()[0],
+        SkillState.FAILED,
+        HERE,
+        reason="book_2 is not on shelf_2",
+        failure=FailureKind.ABSENT,
+    )
     [denial] = updates(h)
     assert denial.denied == (BOOK_AT,)
     assert denial.asserted == () and denial.retracted == ()
@@ -230,7 +243,53 @@ def test_a_failed_fetch_denies_the_fact_and_asks_for_a_search() -> None:
     last = h.published(topics.STEP_STATUS)[-1]
     assert isinstance(last, StepStatus)
     assert last.state is StepState.FAILED and "not on shelf_2" in last.reason
+    assert last.failure == "absent"
     assert events(h) == ["start", "fail"]
+
+
+def test_only_an_absent_object_gives_negative_knowledge() -> None:
+    h = make("place", ActiveScheme())
+    dispatch(h, PLACE)
+    h.finish_goal(
+        h.goals()[0], SkillState.FAILED, HERE, reason="table_2 is full", failure=FailureKind.FULL
+    )
+    assert updates(h) == [] and needs(h) == []
+    last = h.published(topics.STEP_STATUS)[-1]
+    assert isinstance(last, StepStatus)
+    assert (last.state, last.failure) == (StepState.FAILED, "full")
+
+
+def test_a_robot_away_from_the_place_drives_there_and_tries_again() -> None:
+    h = make("fetch", ActiveScheme(), CONFIDENT)
+    dispatch(h, FETCH)
+    first = h.goals()[0]
+    h.finish_goal(
+        first, SkillState.FAILED, HERE, reason="1.03 m away", failure=FailureKind.NOT_AT_PLACE
+    )
+    drive = h.goals()[1]
+    assert drive.goal == NavigateGoal(place="shelf_2")
+    assert updates(h) == [] and needs(h) == []  # not evidence about the book
+    h.finish_goal(drive, SkillState.SUCCEEDED, HERE)
+    again = h.goals()[2]
+    assert again.goal == FetchGoal(book="book_2", place="shelf_2")
+    h.finish_goal(again, SkillState.SUCCEEDED, HERE)
+    assert states(h)[-1] == ("p1.1", StepState.SUCCEEDED)
+    assert events(h) == ["start", "retry", "end"]
+
+
+def test_a_transient_fault_is_retried_a_bounded_number_of_times() -> None:
+    h = make("fetch", ActiveScheme(), CONFIDENT)
+    dispatch(h, FETCH)
+    for _ in range(3):
+        h.finish_goal(
+            h.goals()[-1], SkillState.FAILED, HERE, reason="grasp failed", failure=FailureKind.FAULT
+        )
+    assert len(h.goals()) == 3  # the first try and two retries
+    assert events(h) == ["start", "retry", "retry", "fail"]
+    last = h.published(topics.STEP_STATUS)[-1]
+    assert isinstance(last, StepStatus)
+    assert (last.state, last.failure) == (StepState.FAILED, "fault")
+    assert updates(h) == []
 
 
 def test_a_canceled_goal_fails_the_step() -> None:

@@ -122,7 +122,7 @@ def test_experiment_with_an_unknown_scheme_exits_2(tmp_path: Path) -> None:
     args = ["experiment", MISSING_BOOK, "--schemes", "active,passive", "--out", str(tmp_path)]
     result = runner.invoke(app, args)
     assert result.exit_code == 2
-    assert "--schemes: unknown scheme(s) passive" in result.stderr
+    assert "--schemes: unknown scheme 'passive'; known schemes: " in result.stderr
     assert not (tmp_path / "runs").exists()
 
 

@@ -54,7 +54,7 @@ def test_new_problems_are_independent(definition: DomainDefinition) -> None:
     ("old", "new", "message"),
     [
         ("  place:\n    skill: place", "  drop:\n    skill: place", "action place has no entry"),
-        ("target: s\n", "target: shelf\n", "no parameter ?shelf"),
+        ("target: p\n", "target: shelf\n", "no parameter ?shelf"),
         ("duration: fetch_s", "duration: fetch_seconds", "no field fetch_seconds"),
         ("limit: place_s", "limit: place_limit_s", "no field place_limit_s"),
         ("observable: [on]", "observable: [under]", "no predicate under"),

@@ -106,7 +106,9 @@ def test_the_order_of_deliveries_minimizes_travel(
         return sum(cost_units(travel, a, b) for a, b in itertools.pairwise(stops))
 
     best = min(order_cost(order) for order in itertools.permutations(PAPER_GOALS))
-    fetch_and_place = 2 * len(PAPER_GOALS)  # unit costs in the domain
+    durations = library.scenario.durations
+    per_delivery = round((durations.fetch_s + durations.place_s) * COST_UNITS_PER_S)
+    fetch_and_place = per_delivery * len(PAPER_GOALS)
     assert result.cost == best + fetch_and_place
     trips = sum(cost_units(travel, *s.args) for s in steps if s.behavior.startswith("goto"))
     assert trips == best
@@ -304,9 +306,9 @@ def test_behavior_specs_come_from_the_pddl_and_the_scenario(library: LibraryDoma
     specs = library.task_specs
     assert sorted(specs) == ["fetch", "goto_shelf", "goto_table", "place"]
     fetch = specs["fetch"]
-    assert [str(a) for a in fetch.preconditions] == ["robot-at(?s)", "on(?b, ?s)", "hand-empty()"]
+    assert [str(a) for a in fetch.preconditions] == ["robot-at(?p)", "on(?b, ?p)", "hand-empty()"]
     assert [str(a) for a in fetch.effects] == [
-        "not on(?b, ?s)",
+        "not on(?b, ?p)",
         "holding(?b)",
         "not hand-empty()",
     ]

@@ -10,16 +10,20 @@ from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import DeliveryError, InProcessBus
 from activeobs.runtime.messages import RunFinished, StaleFact
-from activeobs.runtime.runner import RunOutcome, RunStalledError, Runtime
+from activeobs.runtime.outcome import Outcome
+from activeobs.runtime.runner import RunOutcome, Runtime, StuckRuntimeError
 
 
 class World:
     """A simulator stand-in: records how far it was advanced; may announce events."""
 
-    def __init__(self, events_s: tuple[float, ...] = (), stuck: bool = False) -> None:
+    def __init__(
+        self, events_s: tuple[float, ...] = (), stuck: bool = False, busy: bool = True
+    ) -> None:
         self.advanced_to: list[float] = []
         self._events_s = list(events_s)
         self._stuck = stuck
+        self._busy = busy
         self._now_s = 0.0
 
     def advance(self, until_s: float) -> object:
@@ -27,6 +31,9 @@ class World:
         self._now_s = until_s
         self._events_s = [t for t in self._events_s if t > until_s]
         return None
+
+    def robot_busy(self) -> bool:
+        return self._busy
 
     def next_event_s(self) -> float | None:
         if self._stuck:
@@ -83,8 +90,23 @@ class Chatterbox(Agent):
         self.publish(topics.KNOWLEDGE_STALE, StaleFact(on("book_1", "shelf_1"), now_s, 0.5))
 
 
+class Waiter(Agent):
+    """Asks once for something nobody answers, and says so."""
+
+    def on_start(self) -> None:
+        self.publish(topics.KNOWLEDGE_STALE, StaleFact(on("book_1", "shelf_1"), 0.0, 0.5))
+
+    def waiting_for(self) -> str:
+        return "the place of book_1"
+
+
 def run(
-    agents: list[Agent], world: World, *, tick_s: float = 1.0, max_time_s: float = 10.0
+    agents: list[Agent],
+    world: World,
+    *,
+    tick_s: float = 1.0,
+    max_time_s: float = 10.0,
+    stall_after_s: float = 120.0,
 ) -> RunOutcome:
     clock = VirtualClock()
     runtime = Runtime(
@@ -94,6 +116,7 @@ def run(
         world=world,
         tick_s=tick_s,
         max_time_s=max_time_s,
+        stall_after_s=stall_after_s,
     )
     return runtime.run()
 
@@ -114,10 +137,38 @@ def test_a_run_that_never_finishes_stops_at_the_time_limit() -> None:
     outcome = run([agent], world, tick_s=1.5, max_time_s=10.0)
     assert outcome.finished is None and not outcome.success
     assert outcome.end_s == 10.0
-    assert "stopped at the limit" in outcome.reason
+    assert outcome.outcome is Outcome.CAPPED
+    assert outcome.reason == "stopped by the time cap at 10 s while still working"
     assert agent.ticks == [1.5, 3.0, 4.5, 6.0, 7.5, 9.0, 10.0]  # the last step is cut short
     assert world.advanced_to == agent.ticks
     assert agent.stopped
+
+
+def test_an_idle_robot_in_an_unfinished_run_is_a_stall_with_who_waits_for_what() -> None:
+    waiter, bystander = Waiter("task_exec.fetch"), Recorder("quiet")
+    outcome = run(
+        [waiter, bystander], World(busy=False), tick_s=1.0, max_time_s=1000.0, stall_after_s=30.0
+    )
+    assert outcome.outcome is Outcome.STALLED and outcome.finished is None
+    assert outcome.end_s == 31.0  # idle from the first step at t = 1, for 30 s
+    stalled = outcome.stalled
+    assert stalled is not None and stalled.idle_s == 30.0
+    waits = {w.agent: w for w in stalled.agents}
+    assert waits["task_exec.fetch"].waiting_for == "the place of book_1"
+    assert (waits["task_exec.fetch"].last_topic, waits["task_exec.fetch"].last_t_s) == (
+        topics.KNOWLEDGE_STALE,
+        0.0,
+    )
+    assert waits["quiet"].waiting_for == "" and waits["quiet"].last_topic == ""
+    assert outcome.reason == (
+        "stalled: the robot idled 30 s with the run unfinished - "
+        "task_exec.fetch: the place of book_1"
+    )
+
+
+def test_a_busy_robot_is_never_a_stall() -> None:
+    outcome = run([Waiter("w")], World(busy=True), max_time_s=500.0, stall_after_s=30.0)
+    assert outcome.outcome is Outcome.CAPPED
 
 
 def test_time_stops_at_each_world_event_between_ticks() -> None:
@@ -138,12 +189,12 @@ def test_an_exception_in_an_agent_ends_the_run_naming_the_agent() -> None:
 
 
 def test_agents_that_never_settle_raise_run_stalled() -> None:
-    with pytest.raises(RunStalledError, match=r"did not settle at t=0\.00 s"):
+    with pytest.raises(StuckRuntimeError, match=r"did not settle at t=0\.00 s"):
         run([Chatterbox("chatterbox")], World())
 
 
 def test_a_world_whose_next_event_never_comes_raises_run_stalled() -> None:
-    with pytest.raises(RunStalledError, match=r"virtual time is stuck at 0\.000 s"):
+    with pytest.raises(StuckRuntimeError, match=r"virtual time is stuck at 0\.000 s"):
         run([Recorder("r")], World(stuck=True))
 
 

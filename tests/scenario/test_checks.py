@@ -106,10 +106,45 @@ def test_two_prior_facts_for_one_book(make_variant) -> None:
     assert "book_a already has a prior fact (knowledge.prior[0]); expected at most one" in problem
 
 
-def test_search_order_names_a_table(make_variant) -> None:
-    variant = make_variant(("search_order: [shelf_b, shelf_a]", "search_order: [table_a, shelf_a]"))
+def test_search_order_names_an_unknown_place(make_variant) -> None:
+    variant = make_variant(("search_order: [shelf_b, shelf_a]", "search_order: [shelf_x, shelf_a]"))
     problem = variant.problem(_error(variant), variant.line_of("search_order"), "search_order[0]")
-    assert problem.endswith("table_a is a table; expected shelves only (one of: shelf_a, shelf_b)")
+    assert "shelf_x" in problem and "shelf_a" in problem
+
+
+def _nth_line(text: str, line: str, n: int) -> int:
+    """1-based number of the n-th (from 1) line equal to `line`."""
+    hits = [i for i, x in enumerate(text.splitlines(), start=1) if x == line]
+    return hits[n - 1]
+
+
+def test_an_overfull_place_is_an_error(make_variant) -> None:
+    variant = make_variant(
+        (
+            "      kind: shelf\n      center: [0.2, 2.0]",
+            "      kind: shelf\n      slots: 1\n      center: [0.2, 2.0]",
+        ),
+        ("marker_id: 2\n    place: shelf_b", "marker_id: 2\n    place: shelf_a"),
+    )
+    line = _nth_line(variant.text, "    place: shelf_a", 2)
+    problem = variant.problem(_error(variant), line, "books[1].place")
+    assert problem.endswith(
+        "shelf_a has 1 slot(s) and book_b would be book 2 on it; expected at most 1 books there "
+        "(or more `slots`)"
+    )
+
+
+def test_more_deliveries_than_slots_is_an_error(make_variant) -> None:
+    variant = make_variant(
+        ("      kind: table\n", "      kind: table\n      slots: 1\n"),
+        ("    to: table_a\n", "    to: table_a\n  - book: book_b\n    to: table_a\n"),
+    )
+    line = _nth_line(variant.text, "    to: table_a", 2)
+    problem = variant.problem(_error(variant), line, "tasks[1].to")
+    assert problem.endswith(
+        "table_a has 1 slot(s): 2 deliveries do not fit; expected at most 1 deliveries there "
+        "(or more `slots`)"
+    )
 
 
 def test_search_order_repeats_a_place(make_variant) -> None:

@@ -25,9 +25,10 @@ task_behaviors:
     target: to
     travel: [from, to]
     limit: goto_table_s
+    serves: [fetch]
   fetch:
     skill: fetch
-    target: s
+    target: p
     duration: fetch_s
     limit: fetch_s
     observable: [on]

@@ -1,7 +1,7 @@
 ; The library domain of Xiao, Yang and Mao (2023): a robot fetches books from shelves and places
-; them on tables. Costs are in deciseconds: travel-cost is the robot's travel time between two
-; locations, set per problem; fetch and place have constant costs (their durations do not depend on
-; the order of deliveries, so they never change which plan is cheapest).
+; them on tables. Costs are in deciseconds, set per problem: travel-cost is the robot's travel time
+; between two locations, fetch-cost and place-cost the nominal durations of those behaviors (a
+; plan that puts a book down on the way and fetches it again pays for both).
 (define (domain library)
   (:requirements :strips :typing :action-costs)
   (:types
@@ -17,6 +17,8 @@
     (hand-empty))
   (:functions
     (travel-cost ?from - location ?to - location) - number
+    (fetch-cost) - number
+    (place-cost) - number
     (total-cost) - number)
 
   (:action goto_shelf
@@ -32,13 +34,13 @@
                  (increase (total-cost) (travel-cost ?from ?to))))
 
   (:action fetch
-    :parameters (?b - book ?s - shelf)
-    :precondition (and (robot-at ?s) (on ?b ?s) (hand-empty))
-    :effect (and (not (on ?b ?s)) (holding ?b) (not (hand-empty))
-                 (increase (total-cost) 1)))
+    :parameters (?b - book ?p - furniture) ; from any place a book can lie on, tables too
+    :precondition (and (robot-at ?p) (on ?b ?p) (hand-empty))
+    :effect (and (not (on ?b ?p)) (holding ?b) (not (hand-empty))
+                 (increase (total-cost) (fetch-cost))))
 
   (:action place
     :parameters (?b - book ?t - table)
     :precondition (and (robot-at ?t) (holding ?b))
     :effect (and (on ?b ?t) (not (holding ?b)) (hand-empty)
-                 (increase (total-cost) 1))))
+                 (increase (total-cost) (place-cost)))))

@@ -170,6 +170,10 @@ class LibraryDomain:
                 problem.set_initial_value(on_fluent(objects[book], objects[located[book]]), True)
             problem.add_goal(on_fluent(objects[book], objects[state.goals[book]]))
 
+        for behavior in (FETCH, PLACE):
+            duration_s = self.task_specs[behavior].nominal_duration_s or 0.0
+            cost = problem.fluent(f"{behavior}-cost")
+            problem.set_initial_value(cost(), _cost_units(behavior, "", duration_s))
         travel = problem.fluent("travel-cost")
         for origin, destination in _trips(state.robot_at, places, pickups, drops):
             cost = _cost_units(origin, destination, travel_cost_s(origin, destination))

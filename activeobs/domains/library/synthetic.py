@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import Counter
 
 from activeobs.domains.library.library import HERE, TravelCost
 from activeobs.scenario.schema import (
@@ -74,6 +75,10 @@ def synthetic_library(n_books: int, *, seed: int = 0) -> Scenario:
         for k in range(n_books)
     )
     tasks = tuple(Task(book=b.name, to=rng.choice(tables)) for b in books)
+    # Random draws may put more books on a place than its default slots: give it room, so that
+    # the same seed keeps giving the same planning problem.
+    load = Counter([b.place for b in books] + [t.to for t in tasks])
+    furniture = [f.model_copy(update={"slots": max(f.capacity, load[f.name])}) for f in furniture]
     prior = tuple(PriorFact(book=b.name, place=b.place, confidence=0.9) for b in books)
     return Scenario(
         name=f"synthetic_{n_books}_books_seed_{seed}",
