@@ -25,7 +25,12 @@ def main(repeats: int = 3) -> None:
     local = []
     for _ in range(repeats):
         # A cold plan memo, as in a freshly started task decision process.
-        cold = RunContext(context.services, context.domain, make_planner("fast-downward"))
+        cold = RunContext(
+            scenario,
+            services=context.services,
+            domain=context.domain,
+            planner=make_planner("fast-downward"),
+        )
         t0 = time.perf_counter()
         art = run_scenario(scenario, "active", context=cold)
         local.append(time.perf_counter() - t0)

@@ -68,6 +68,7 @@ class _Run:
     skill_id: str | None = None
     place: str | None = None
     scanned: list[str] = field(default_factory=list)
+    started_at_s: float = 0.0
     stopping: str = ""  # set when preempted or withdrawn: finish at the next skill result
     yielding: str = ""  # set when asked to yield: finish after the place being observed
 
@@ -350,6 +351,7 @@ class ObservationExecAgent(Agent):
             places,
             request.blocking,
             viewpoint,
+            started_at_s=self.now_s(),
         )
         self._event("start", f"{'blocking' if request.blocking else 'on the way'}: {reply.reason}")
         self._next_place()
@@ -446,6 +448,25 @@ class ObservationExecAgent(Agent):
             self._next_place()
         else:
             self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}")
+
+    # --- its own time limit ---------------------------------------------------------------------
+
+    def wake_at_s(self) -> float | None:
+        run = self._run
+        if run is None or self._limit_s is None or run.stopping:
+            return None
+        return run.started_at_s + self._limit_s
+
+    def on_tick(self, now_s: float) -> None:
+        deadline = self.wake_at_s()
+        run = self._run
+        if run is None or deadline is None or now_s < deadline:
+            return
+        run.stopping = f"reached its time limit of {self._limit_s:g} s"
+        if run.skill_id is not None:
+            self._skills.control(run.skill_id, "cancel")
+        else:
+            self._finish(ObservationResult.ABORTED, run.stopping)
 
     def _on_preempt(self, preempt: SchedulePreempt) -> None:
         run = self._run

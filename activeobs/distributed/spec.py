@@ -7,11 +7,12 @@ from typing import TYPE_CHECKING
 
 import msgspec
 
-from activeobs.experiments.run import RunContext, build_agents, initial_knowledge
+from activeobs.experiments.run import AgentBuilder, RunContext, initial_knowledge
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
 from activeobs.schemes.registry import get_scheme
+from activeobs.sim.backend import SimBackend
 from activeobs.sim.registry import make
 
 if TYPE_CHECKING:
@@ -38,21 +39,29 @@ def _scenario(text: str) -> Scenario:
     return Scenario.model_validate_json(text)
 
 
-def all_agents(spec: LaunchSpec) -> list[Agent]:
-    """The agents of the run, built exactly as the in-process run builds them."""
+def agent_builder(spec: LaunchSpec) -> AgentBuilder:
+    """The agents of the run, built exactly as the in-process run builds them; the simulator
+    only if an agent needs it (the robot bridge, or the oracle's knowledge)."""
     scenario = spec.scenario()
     scheme = get_scheme(spec.scheme)
-    sim = make("library", scenario)
-    sim.reset(seed=spec.seed)
-    kb = initial_knowledge(scenario, scheme, sim.ground_truth.book_places())
-    return build_agents(scenario, scheme, RunContext.for_scenario(scenario), kb, SkillServer(sim))
+
+    @cache
+    def sim() -> SimBackend:
+        backend = make("library", scenario)
+        backend.reset(seed=spec.seed)
+        return backend
+
+    return AgentBuilder(
+        scenario,
+        scheme,
+        RunContext.for_scenario(scenario),
+        knowledge=lambda: initial_knowledge(scenario, scheme, sim().ground_truth.book_places()),
+        robot=lambda: SkillServer(sim()),
+    )
 
 
 def build_named_agent(spec: LaunchSpec, name: str) -> Agent:
-    agents = {a.name: a for a in all_agents(spec)}
-    if name not in agents:
-        raise SystemExit(f"no agent named {name!r}; agents: {', '.join(agents)}")
-    return agents[name]
+    return agent_builder(spec).build(name)
 
 
 def transport_config(

@@ -7,7 +7,8 @@ in-process bus, steps virtual time until the tasks are done, and returns the tra
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import partial
 
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.agents.map_services import FloorPlanServices
@@ -17,6 +18,7 @@ from activeobs.agents.scheduler import SchedulerAgent
 from activeobs.agents.task_decision import TaskDecisionAgent
 from activeobs.agents.task_exec import TaskExecAgent
 from activeobs.core.clock import VirtualClock, WallClock
+from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
 from activeobs.domains.library import LibraryDomain
@@ -41,23 +43,51 @@ TASK_BEHAVIORS = ("goto_shelf", "goto_table", "fetch", "place")
 CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
 
-@dataclass(frozen=True)
 class RunContext:
     """What the runs of one scenario share within a process: the map's viewpoints and paths,
-    the parsed domain, and a planner whose memo spares identical planning calls."""
+    the parsed domain, and a planner whose memo spares identical planning calls.
 
-    services: FloorPlanServices
-    domain: LibraryDomain
-    planner: TaskPlanner
-    memo: PlanMemo = field(default_factory=PlanMemo)
+    Each part is built on first use, so a process that hosts one agent builds only what that
+    agent needs; parts given to the constructor are used as they are.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        planner_name: str = "fast-downward",
+        services: FloorPlanServices | None = None,
+        domain: LibraryDomain | None = None,
+        planner: TaskPlanner | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self._planner_name = planner_name
+        self._services = services
+        self._domain = domain
+        self._planner = planner
+        self.memo = PlanMemo()
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, *, planner: str = "fast-downward") -> RunContext:
-        return cls(
-            FloorPlanServices.from_scenario(scenario),
-            LibraryDomain.from_scenario(scenario),
-            make_planner(planner),
-        )
+        return cls(scenario, planner_name=planner)
+
+    @property
+    def services(self) -> FloorPlanServices:
+        if self._services is None:
+            self._services = FloorPlanServices.from_scenario(self.scenario)
+        return self._services
+
+    @property
+    def domain(self) -> LibraryDomain:
+        if self._domain is None:
+            self._domain = LibraryDomain.from_scenario(self.scenario)
+        return self._domain
+
+    @property
+    def planner(self) -> TaskPlanner:
+        if self._planner is None:
+            self._planner = make_planner(self._planner_name)
+        return self._planner
 
 
 @dataclass(frozen=True)
@@ -96,77 +126,120 @@ def initial_knowledge(
     return kb
 
 
-def build_agents(
-    scenario: Scenario,
-    scheme: ObservationScheme,
-    context: RunContext,
-    kb: KnowledgeBase,
-    robot: SkillServer,
-) -> list[Agent]:
-    threshold = scenario.knowledge.threshold
-    decay = ExponentialDecay.from_scenario(scenario.knowledge)
-    services = context.services
-    camera = scenario.camera
-    tasks = tuple((t.book, t.to) for t in scenario.tasks)
-    agents: list[Agent] = [
-        robot,
-        KnowledgeAgent(
-            kb,
-            threshold=threshold,
-            watched_objects=tuple(dict.fromkeys(t.book for t in scenario.tasks)),
+class AgentBuilder:
+    """Builds the agents of one run, all of them or one by name.
+
+    `knowledge` and `robot` are called only when the knowledge agent or the robot bridge is
+    built: they may need the simulator (the oracle's knowledge comes from its ground truth).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        scheme: ObservationScheme,
+        context: RunContext,
+        *,
+        knowledge: Callable[[], KnowledgeBase],
+        robot: Callable[[], SkillServer],
+    ) -> None:
+        self._scenario = scenario
+        self._scheme = scheme
+        self._context = context
+        self._knowledge = knowledge
+        self._robot = robot
+        self._decay = ExponentialDecay.from_scenario(scenario.knowledge)
+        factories: dict[str, Callable[[], Agent]] = {
+            "robot": robot,
+            "knowledge": self._knowledge_agent,
+            "task_decision": self._task_decision,
+            "observation_decision": self._observation_decision,
+            "scheduler": self._scheduler,
+        }
+        for kind in (ObservationKind.SEARCH, ObservationKind.VERIFY):
+            factories[f"observation_exec.{kind}"] = partial(self._observation_exec, kind)
+        for behavior in TASK_BEHAVIORS:
+            factories[f"task_exec.{behavior}"] = partial(self._task_exec, behavior)
+        self._factories = factories
+
+    def names(self) -> tuple[str, ...]:
+        """Every agent of the run, the robot bridge first, in the order the runtime runs them."""
+        return tuple(self._factories)
+
+    def build(self, name: str) -> Agent:
+        factory = self._factories.get(name)
+        if factory is None:
+            raise ActiveObsError(f"no agent named {name!r}; agents: {', '.join(self.names())}")
+        return factory()
+
+    def build_all(self) -> list[Agent]:
+        return [self.build(name) for name in self.names()]
+
+    def _knowledge_agent(self) -> Agent:
+        camera = self._scenario.camera
+        return KnowledgeAgent(
+            self._knowledge(),
+            threshold=self._scenario.knowledge.threshold,
+            watched_objects=tuple(dict.fromkeys(t.book for t in self._scenario.tasks)),
             sighting_confidence=1.0 - camera.false_positive_rate,
             absence_confidence=1.0 - camera.miss_probability,
-        ),
-        TaskDecisionAgent(
-            context.domain,
-            context.planner,
-            scheme,
-            decay,
+        )
+
+    def _task_decision(self) -> Agent:
+        services = self._context.services
+        return TaskDecisionAgent(
+            self._context.domain,
+            self._context.planner,
+            self._scheme,
+            self._decay,
             services.place_travel_s,
-            tasks=tasks,
+            tasks=tuple((t.book, t.to) for t in self._scenario.tasks),
             start_pose=services.floorplan.start_pose,
-            memo=context.memo,
-        ),
-        ObservationDecisionAgent(
-            scheme,
-            decay,
-            threshold=threshold,
+            memo=self._context.memo,
+        )
+
+    def _observation_decision(self) -> Agent:
+        scenario = self._scenario
+        return ObservationDecisionAgent(
+            self._scheme,
+            self._decay,
+            threshold=scenario.knowledge.threshold,
             search_order=scenario.effective_search_order(),
             search_fallback=scenario.search_fallback(),
-        ),
-        SchedulerAgent(
-            services,
-            safety_margin_s=scenario.scheduling.safety_margin_s,
-            admission=scheme.admission or Admission(scenario.scheduling.admission),
-        ),
-    ]
-    limits = {
-        ObservationKind.VERIFY: scenario.limits.verify_s,
-        ObservationKind.SEARCH: scenario.limits.search_s,
-    }
-    for kind in (ObservationKind.SEARCH, ObservationKind.VERIFY):
-        agents.append(
-            ObservationExecAgent(
-                kind,
-                scheme,
-                decay,
-                services,
-                threshold=threshold,
-                max_detour_s=(
-                    scenario.scheduling.max_detour_s
-                    if scheme.max_detour_s is None
-                    else scheme.max_detour_s
-                ),
-                limit_s=limits[kind],
-            )
         )
-    for behavior in TASK_BEHAVIORS:
-        agents.append(
-            TaskExecAgent(
-                behavior, scheme, decay, threshold=threshold, observes_before=behavior == "fetch"
-            )
+
+    def _scheduler(self) -> Agent:
+        scheduling = self._scenario.scheduling
+        return SchedulerAgent(
+            self._context.services,
+            safety_margin_s=scheduling.safety_margin_s,
+            admission=self._scheme.admission or Admission(scheduling.admission),
         )
-    return agents
+
+    def _observation_exec(self, kind: ObservationKind) -> Agent:
+        scenario, scheme = self._scenario, self._scheme
+        limits = {
+            ObservationKind.VERIFY: scenario.limits.verify_s,
+            ObservationKind.SEARCH: scenario.limits.search_s,
+        }
+        detour_s = scheme.max_detour_s
+        return ObservationExecAgent(
+            kind,
+            scheme,
+            self._decay,
+            self._context.services,
+            threshold=scenario.knowledge.threshold,
+            max_detour_s=scenario.scheduling.max_detour_s if detour_s is None else detour_s,
+            limit_s=limits[kind],
+        )
+
+    def _task_exec(self, behavior: str) -> Agent:
+        return TaskExecAgent(
+            behavior,
+            self._scheme,
+            self._decay,
+            threshold=self._scenario.knowledge.threshold,
+            observes_before=behavior == "fetch",
+        )
 
 
 def run_scenario(
@@ -195,14 +268,21 @@ def run_scenario(
     context = context or RunContext.for_scenario(scenario)
     sim = make("library", scenario)
     sim.reset(seed=run_seed)
-    kb = initial_knowledge(scenario, chosen, sim.ground_truth.book_places())
+
     clock: VirtualClock | WallClock = (
         VirtualClock() if wall_clock_speedup is None else WallClock(wall_clock_speedup)
     )
     bus = InProcessBus(clock)
     recorder = TraceRecorder(include_feedback=trace_feedback)
     bus.subscribe("**", recorder, subscriber="trace")
-    agents = build_agents(scenario, chosen, context, kb, SkillServer(sim))
+    builder = AgentBuilder(
+        scenario,
+        chosen,
+        context,
+        knowledge=lambda: initial_knowledge(scenario, chosen, sim.ground_truth.book_places()),
+        robot=lambda: SkillServer(sim),
+    )
+    agents = builder.build_all()
     local = agents
     if host is not None:
         agents = host(agents)

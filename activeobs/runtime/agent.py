@@ -51,6 +51,11 @@ class Agent:
         be late; the default says nothing."""
         return None
 
+    def wake_at_s(self) -> float | None:
+        """A time at which `on_tick` must run even if it falls between two ticks (a deadline
+        of the agent's own); None: none. The runtime steps time to it exactly."""
+        return None
+
     def wants_idle(self) -> bool:
         """False only when `on_idle` would do nothing now."""
         return True

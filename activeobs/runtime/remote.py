@@ -59,6 +59,7 @@ class HostReply(msgspec.Struct, frozen=True):
     tick_at_s: float | None = None
     wants_idle: bool = True
     waiting_for: str = ""  # the agent's own words, for the report on a stalled run
+    wake_at_s: float | None = None
     schema_version: int = SCHEMA_VERSION
 
 
@@ -163,7 +164,7 @@ class AgentHost:
                 request.call_id, self.agent.name, error=f"{type(exc).__name__}: {exc} ({what})"
             )
         tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
-        waiting_for = self.agent.waiting_for()
+        waiting_for, wake_at_s = self.agent.waiting_for(), self.agent.wake_at_s()
         if request.kind != "start":
             return HostReply(
                 request.call_id,
@@ -172,6 +173,7 @@ class AgentHost:
                 tick_at_s=tick_at_s,
                 wants_idle=wants_idle,
                 waiting_for=waiting_for,
+                wake_at_s=wake_at_s,
             )
         kind = type(self.agent)
         hooks = tuple(
@@ -186,6 +188,7 @@ class AgentHost:
             tick_at_s=tick_at_s,
             wants_idle=wants_idle,
             waiting_for=waiting_for,
+            wake_at_s=wake_at_s,
         )
 
     def _dispatch(self, request: HostRequest) -> None:
@@ -268,6 +271,7 @@ class RemoteAgent(Agent):
         self._tick_at_s: float | None = None
         self._wants_idle = True
         self._waiting_for = ""
+        self._wake_at_s: float | None = None
         self.calls_made = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
@@ -290,6 +294,7 @@ class RemoteAgent(Agent):
             self._tick_at_s = reply.tick_at_s
             self._wants_idle = reply.wants_idle
             self._waiting_for = reply.waiting_for
+            self._wake_at_s = reply.wake_at_s
             return reply
 
         return finish
@@ -350,7 +355,13 @@ class RemoteAgent(Agent):
         if hook not in self._hooks:
             return lambda: None
         # The agent said, in its last reply, that this call would do nothing.
-        if hook == "on_tick" and self._tick_at_s is not None and self.now_s() < self._tick_at_s:
+        wake = self._wake_at_s
+        if (
+            hook == "on_tick"
+            and self._tick_at_s is not None
+            and self.now_s() < self._tick_at_s
+            and (wake is None or self.now_s() < wake)
+        ):
             return lambda: None
         if hook == "on_idle" and not self._wants_idle:
             return lambda: None
@@ -359,6 +370,9 @@ class RemoteAgent(Agent):
 
     def waiting_for(self) -> str:
         return self._waiting_for  # as of its last call
+
+    def wake_at_s(self) -> float | None:
+        return self._wake_at_s
 
     def stop(self) -> None:
         self._apply(self._call("stop"))

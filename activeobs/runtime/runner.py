@@ -185,6 +185,10 @@ class Runtime:
             upcoming = self._world.next_event_s()
             if upcoming is not None and upcoming < target:
                 target = max(upcoming, now)
+            for agent in self._agents:
+                wake = agent.wake_at_s()
+                if wake is not None and now < wake < target:
+                    target = wake
             stalled = stalled + 1 if target <= now else 0
             if stalled > 1000:
                 raise StuckRuntimeError(f"virtual time is stuck at {now:.3f} s")

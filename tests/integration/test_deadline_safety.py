@@ -10,7 +10,6 @@ from __future__ import annotations
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from activeobs.domains.library import LibraryDomain
 from activeobs.experiments.run import RunContext, run_scenario
 from activeobs.scenario.schema import Scenario
 from tests.integration.conftest import behavior_events
@@ -52,9 +51,9 @@ def test_suspended_task_behaviors_end_within_their_limit(
         }
     )
     context = RunContext(
-        library_context.services.with_scan_s(scan_s),
-        LibraryDomain.from_scenario(variant),
-        library_context.planner,
+        variant,
+        services=library_context.services.with_scan_s(scan_s),
+        planner=library_context.planner,
     )
     run = run_scenario(variant, "active", seed=seed, context=context)
     events = behavior_events(run.trace)
