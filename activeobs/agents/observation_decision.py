@@ -14,6 +14,8 @@ searches did not find.
 
 from __future__ import annotations
 
+import msgspec
+
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
@@ -92,8 +94,16 @@ class ObservationDecisionAgent(Agent):
             )
         needed = self._needed_targets()
         for key, goal in list(self._pending.items()):
-            if not goal.blocking and key not in needed:
+            if key not in needed:
                 self._withdraw(key, f"plan {seq.plan_id} no longer needs {goal.target}")
+            elif goal.blocking:
+                # The step it blocked is gone with the old plan; the new plan's step asks again
+                # if it, too, must wait for this observation.
+                self._pending[key] = msgspec.structs.replace(goal, blocking=False)
+                self.publish(
+                    topics.observation_assign(goal.kind),
+                    ObservationAssignment(self._pending[key]),
+                )
 
     def _needed_targets(self) -> set[Key]:
         needed: set[Key] = set()

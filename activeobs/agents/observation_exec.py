@@ -219,12 +219,14 @@ class ObservationExecAgent(Agent):
             or self._others_running
         ):
             return
-        for goal in list(self._pending.values()):
-            if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
-                continue
-            if self._is_blocking(goal):
-                self._request_blocking(goal)
-                return
+        ready = [
+            g for g in self._pending.values() if self._retry_at_s.get(g.obs_id, -math.inf) <= now_s
+        ]
+        # What a waiting step needs goes first; then what was asked for while nothing runs.
+        waited = [g for g in ready if g.for_step is not None and g.for_step in self._waiting]
+        for goal in waited or [g for g in ready if self._is_blocking(g)]:
+            self._request_blocking(goal)
+            return
         if not self._scheme.opportunistic or self._nav is None or now_s < self._next_eval_s:
             return
         self._next_eval_s = now_s + self._period_s

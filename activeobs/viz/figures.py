@@ -5,6 +5,8 @@
 - step_times: time per task step, stacked task / verify / search, one panel per scheme
   (Figs. 18-20)
 - timeline: when each behavior ran, with suspensions, failures and cancellations
+- ablation (instead of path_time, when scheme specs carry options): time and path over the
+  oracle per variant
 
 Each `*_figure` function builds a matplotlib Figure (no pyplot state); `make_figures` saves them
 all as PNG and SVG. Layouts use fixed margins rather than tight_layout: a layout pass draws the
@@ -36,7 +38,7 @@ from matplotlib.ticker import MultipleLocator
 from activeobs.core.atomic import write_bytes_atomic
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
-from activeobs.experiments.experiment import RunRecord, load_records
+from activeobs.experiments.experiment import RunKey, RunRecord, load_records, trace_path
 from activeobs.scenario import load_scenario
 from activeobs.scenario.schema import Scenario
 from activeobs.viz.map_plot import SHELF_COLOUR, START_COLOUR, TABLE_COLOUR, draw_map
@@ -479,6 +481,49 @@ def path_time_figure(records: Sequence[RunRecord]) -> Figure:
     return fig
 
 
+def ablation_figure(records: Sequence[RunRecord]) -> Figure:
+    """One row per scheme spec, in the order run: mean time and path over the oracle's mean.
+
+    Variants are coloured as the scheme they vary, so a reader sees at once which knob moves
+    active toward the baselines and whether a baseline given active's planning closes the gap.
+    """
+    by: dict[str, list[RunRecord]] = {}
+    for rec in records:
+        by.setdefault(rec.metrics.scheme, []).append(rec)
+    bases = _ordered(list(dict.fromkeys(s.partition(":")[0] for s in by)))
+    specs = sorted(by, key=lambda s: (bases.index(s.partition(":")[0]), ":" in s, s))
+    if "oracle" not in by:
+        raise ActiveObsError("the ablation figure needs oracle runs to divide by")
+    fig = _new_figure(10.0, 0.42 * len(specs) + 1.3)
+    fig.subplots_adjust(left=0.36, right=0.97, top=1 - 0.6 / fig.get_figheight(), bottom=0.12)
+    rows = np.arange(len(specs))[::-1]
+    for k, (what, attr) in enumerate((("time", "total_time_s"), ("path", "path_length_m"))):
+        ax = fig.add_subplot(1, 2, k + 1)
+        oracle = statistics.fmean(float(getattr(r.metrics, attr)) for r in by["oracle"])
+        ratios = [
+            statistics.fmean(float(getattr(r.metrics, attr)) for r in by[s]) / oracle for s in specs
+        ]
+        colours = [_colour(s.partition(":")[0]) for s in specs]
+        ax.barh(rows, ratios, color=colours, height=0.66)
+        for row, value in zip(rows, ratios, strict=True):
+            ax.annotate(
+                f"{value:.2f}",
+                (value, row),
+                xytext=(3, 0),
+                textcoords="offset points",
+                va="center",
+                fontsize=8,
+            )
+        ax.axvline(1.0, color=END_COLOUR, linewidth=0.8, linestyle=":")
+        ax.set_xlim(0, max(ratios) * 1.15)
+        ax.set_yticks(rows, specs if k == 0 else [""] * len(specs), fontsize=8)
+        ax.set_xlabel(f"mean {what} / the oracle's")
+        ax.spines[["top", "right"]].set_visible(False)
+    runs = sorted({len(v) for v in by.values()})
+    fig.suptitle(f"Ablation: time and path over the oracle ({runs[0]} runs per row)", fontsize=11)
+    return fig
+
+
 # --- time per task step -------------------------------------------------------------------------
 
 
@@ -730,18 +775,24 @@ def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS) -> list[Pat
     if not scenario_file.is_file():
         raise ActiveObsError(f"{scenario_file}: missing; it is written by the experiment")
     scenario = load_scenario(scenario_file)
-    first = first_runs(records)
+    # An ablation (scheme specs with options) gets its own figure; the per-run figures show the
+    # schemes as registered, which stay readable side by side.
+    plain = [r for r in records if ":" not in r.metrics.scheme]
+    ablation = len(plain) < len(records)
+    first = first_runs(plain)
     views = {
-        scheme: read_trace_view(out_dir / "traces" / f"{scheme}-{rec.metrics.seed}.jsonl")
+        scheme: read_trace_view(trace_path(out_dir, RunKey(scheme, rec.metrics.seed)))
         for scheme, rec in first.items()
     }
     figures_dir = out_dir / "figures"
     written: list[Path] = []
     for stem, fig in (
-        ("trajectories", trajectories_figure(records, scenario, views)),
-        ("path_time", path_time_figure(records)),
-        ("step_times", step_times_figure(records)),
-        ("timeline", timeline_figure(records, views)),
+        ("trajectories", trajectories_figure(plain, scenario, views)),
+        ("ablation", ablation_figure(records))
+        if ablation
+        else ("path_time", path_time_figure(records)),
+        ("step_times", step_times_figure(plain)),
+        ("timeline", timeline_figure(plain, views)),
     ):
         written += save_figure(fig, figures_dir, stem, formats)
     return written
