@@ -154,13 +154,23 @@ def test_a_replan_that_no_longer_needs_a_target_withdraws_its_observation() -> N
     assert len(withdrawals) == 1
 
 
-def test_a_blocking_observation_survives_a_replan() -> None:
+def test_a_blocking_observation_still_needed_after_a_replan_stops_blocking() -> None:
+    h = make()
+    step = unresolved("p1", 0, "book_3")[0]
+    h.send(topics.OBSERVATION_NEED, need(step, None, "book_3"))
+    plan(h, "p2", (*fetch_steps("p2", 0, "book_1", "shelf_1"), *unresolved("p2", 2, "book_3")))
+    # The step it blocked went with p1: p2's own step asks again when it has to wait.
+    assert summary(assigned(h))[0] == ("search", "on(book_3, ?)", "p1.0", True)
+    assert summary(assigned(h))[-1] == ("search", "on(book_3, ?)", "p1.0", False)
+    assert withdrawn(h) == []
+
+
+def test_a_blocking_observation_the_new_plan_does_not_need_is_withdrawn() -> None:
     h = make()
     step = unresolved("p1", 0, "book_3")[0]
     h.send(topics.OBSERVATION_NEED, need(step, None, "book_3"))
     plan(h, "p2", fetch_steps("p2", 0, "book_1", "shelf_1"))
-    assert summary(assigned(h)) == [("search", "on(book_3, ?)", "p1.0", True)]
-    assert withdrawn(h) == []
+    assert withdrawn(h) == [assigned(h)[0].obs_id]
 
 
 @settings(max_examples=60, deadline=None)
