@@ -10,13 +10,14 @@ from collections.abc import Callable
 
 import typer
 
-from activeobs.cli import experiment_cmds, launch_cmds, run_cmds, scenario_cmds
+from activeobs.cli import benchmark_cmds, experiment_cmds, launch_cmds, run_cmds, scenario_cmds
 
 _COMMAND_MODULES: tuple[Callable[[typer.Typer], None], ...] = (
     scenario_cmds.register,
     run_cmds.register,
     experiment_cmds.register,
     launch_cmds.register,
+    benchmark_cmds.register,
 )
 
 
