@@ -146,6 +146,8 @@ class ObservationDecisionAgent(Agent):
         result = outcome.result
         if result in (ObservationResult.CONFIRMED, ObservationResult.FOUND):
             del self._pending[key]
+            # Found: a later search for it starts counting its passes again.
+            self._passes.pop(goal.target.args[0], None)
         elif result is ObservationResult.REFUTED:
             del self._pending[key]
             self._after_refuted(goal, outcome.reason)

@@ -136,6 +136,7 @@ class SchedulerAgent(Agent):
         self._estimator = estimator
         self._margin_s = safety_margin_s
         self._admission = admission
+        self._denied: dict[str, str] = {}
         self._queue: list[TaskStep] = []
         self._current: _Running | None = None
         self._grant: _Grant | None = None  # the observation that has, or is about to get, the robot
@@ -291,7 +292,13 @@ class SchedulerAgent(Agent):
         self, envelope: Envelope, request: ScheduleRequest, granted: bool, reason: str
     ) -> None:
         verdict = "granted" if granted else "denied"
-        self.decide(f"{verdict} {request.kind} {request.obs_id}", reason)
+        # A request denied again for the same reason is traced once, not every retry.
+        if granted or self._denied.get(request.obs_id) != reason:
+            self.decide(f"{verdict} {request.kind} {request.obs_id}", reason)
+        if granted:
+            self._denied.pop(request.obs_id, None)
+        else:
+            self._denied[request.obs_id] = reason
         self.bus.reply(
             envelope,
             ScheduleReply(request.request_id, granted, reason, self.now_s()),

@@ -76,7 +76,10 @@ class TaskDecisionAgent(Agent):
         self._delivered: list[str] = []
         self._given_up: dict[str, GivenUp] = {}
         self._failures: Counter[str] = Counter()
-        self._full: set[str] = set()  # places a place behavior found full
+        self._full: Counter[str] = Counter()  # destinations a place behavior found full
+        # Tasks whose goal knowledge says holds already (the object seen on its destination),
+        # without the robot delivering it: not planned for while the belief lasts.
+        self._seen_done: set[str] = set()
         self._holding: str | None = None
         self._at: str = "here"
         self._pose = start_pose
@@ -114,6 +117,14 @@ class TaskDecisionAgent(Agent):
         self._view.apply(delta)
         # Found again: a later loss is a new loss, and is asked for again.
         self._asked = {obj for obj in self._asked if self._view.place_of(obj) is None}
+        for task, destination in self._goals.items():
+            seen = task != self._holding and self._view.place_of(task) == destination
+            if seen and task not in self._seen_done:
+                self._seen_done.add(task)
+                self._replan_reasons.append(f"{task} seen on its destination {destination}")
+            elif not seen and task in self._seen_done:
+                self._seen_done.discard(task)
+                self._replan_reasons.append(f"{task} no longer on its destination {destination}")
         if delta.snapshot and self._plans == 0:
             self._replan_reasons.append("initial plan")
             return
@@ -138,8 +149,11 @@ class TaskDecisionAgent(Agent):
         elif status.state is StepState.SUCCEEDED:
             self._running = None
             self._apply_success(step)
-            if not self._goals and self._holding is None:
+            if not set(self._goals) - self._seen_done and self._holding is None:
                 self._finish()
+            elif not self._remaining:
+                # The plan is done and tasks are left (deferred ones, for instance).
+                self._replan_reasons.append(f"plan done after {step.step_id}; tasks left")
         elif status.state is StepState.FAILED:
             self._running = None
             self._at = "here"
@@ -156,6 +170,7 @@ class TaskDecisionAgent(Agent):
             self._at = step.target_place
         elif step.behavior == "fetch":
             self._holding = step.args[0]
+            self._full.pop(step.args[1], None)  # the robot just freed a slot there
         elif step.behavior == "place":
             book = step.args[0]
             self._holding = None
@@ -170,15 +185,20 @@ class TaskDecisionAgent(Agent):
         if task is None or task not in self._goals:
             return
         failure = status.failure
-        if failure == FailureKind.FULL and step.target_place is not None:
-            self._full.add(step.target_place)
-        if failure in (FailureKind.FULL, FailureKind.UNREACHABLE):
+        if failure == FailureKind.UNREACHABLE:
             where = step.target_place or "its place"
-            what = "is full" if failure == FailureKind.FULL else "cannot be reached"
-            self._give_up(task, f"{where} {what} ({status.reason})")
+            self._give_up(task, f"{where} cannot be reached ({status.reason})")
             return
-        if failure == FailureKind.ABSENT:
-            return  # evidence about the object, not a fault: the search decides
+        if failure == FailureKind.FULL and step.target_place is not None:
+            # Tried again later, when other tasks may have freed a slot; given up if it stays.
+            self._full[step.target_place] += 1
+            if self._full[step.target_place] >= MAX_TASK_FAILURES:
+                self._give_up(task, f"{step.target_place} is full ({status.reason})")
+            return
+        if failure in ("", FailureKind.ABSENT):
+            # A canceled behavior (its precondition went), or evidence about the object: the
+            # knowledge changed, which is no fault of the task's. The search decides.
+            return
         self._failures[task] += 1
         if self._failures[task] >= MAX_TASK_FAILURES:
             self._give_up(task, f"{self._failures[task]} failed behaviors; last: {status.reason}")
@@ -226,7 +246,7 @@ class TaskDecisionAgent(Agent):
             return
         reasons = list(dict.fromkeys(self._replan_reasons))
         self._replan_reasons.clear()
-        if not self._goals and self._holding is None:
+        if not set(self._goals) - self._seen_done and self._holding is None:
             self._finish()
             return
         if self._plans and not self._scheme.replans_while_object_missing:
@@ -273,7 +293,14 @@ class TaskDecisionAgent(Agent):
                 holding = None
         placed: dict[str, str] = {}
         unlocated: list[str] = []
-        for book in self._goals:
+        # Deliveries to a full destination wait while other tasks remain.
+        open_goals = {
+            b: t for b, t in self._goals.items() if b not in self._seen_done or b == holding
+        }
+        waiting = {b for b, t in open_goals.items() if self._full[t] and b != holding}
+        if len(waiting) < len(open_goals):
+            open_goals = {b: t for b, t in open_goals.items() if b not in waiting}
+        for book in open_goals:
             if book == holding:
                 continue
             place = self._view.place_of(book)
@@ -281,8 +308,10 @@ class TaskDecisionAgent(Agent):
                 unlocated.append(book)
             else:
                 placed[book] = place
-        goals = {b: t for b, t in self._goals.items() if not self._delivered_pending(b, running)}
-        if holding is not None and holding not in goals:
+        goals = {b: t for b, t in open_goals.items() if not self._delivered_pending(b, running)}
+        if holding is not None and (holding not in goals or self._full[goals[holding]]):
+            # Given up, or its destination is full: put it down where there is room, and come
+            # back for it (from there) once the other tasks are done.
             goals[holding] = self._put_back_place(holding)
         return PlanningState(
             robot_at=at,
@@ -295,7 +324,7 @@ class TaskDecisionAgent(Agent):
     def _put_back_place(self, book: str) -> str:
         """Where a held object whose task was given up goes: the nearest free table."""
         pose = self._pose
-        candidates = sorted(t for t in self._domain.tables if t not in self._full)
+        candidates = sorted(t for t in self._domain.tables if not self._full[t])
         if not candidates:
             candidates = sorted(self._domain.tables)
         return min(candidates, key=lambda t: (self._travel("here", t, pose), t))
@@ -343,20 +372,23 @@ class TaskDecisionAgent(Agent):
             f"{reason}; planned by {result.engine}",
         )
         self.publish(topics.PLAN_SEQUENCE, TaskSequence(plan_id, self.now_s(), steps, reason))
-        if not steps and not self._goals:
+        if not steps and self._holding is None and not set(self._goals) - self._seen_done:
             self._finish()
 
     def _finish(self) -> None:
         if self._finished:
             return
         self._finished = True
-        done = len(self._delivered)
+        seen = sorted(set(self._goals) & self._seen_done)
+        done = len(self._delivered) + len(seen)
         total = done + len(self._given_up)
         if not self._given_up:
             reason = f"all {done} tasks done"
         else:
             gave_up = "; ".join(f"{g.task}: {g.reason}" for g in self._given_up.values())
             reason = f"{done} of {total} tasks done; given up: {gave_up}"
+        if seen:
+            reason += f" ({', '.join(seen)} seen on its destination, not moved by the robot)"
         self.publish(
             topics.RUN_FINISHED,
             RunFinished(

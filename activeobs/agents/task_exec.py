@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from activeobs.agents.knowledge_view import KnowledgeView
+from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.knowledge.decay import DecayModel
@@ -39,12 +40,13 @@ from activeobs.runtime.messages import (
     StepState,
     StepStatus,
 )
-from activeobs.runtime.skill_client import SkillClient
+from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
 
 NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 MAX_FAULT_RETRIES = 2  # a transient skill fault is tried this many more times
 MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
+AT_PLACE_M = 0.2  # closer than this to a place's access pose, the robot is at the place
 
 
 @dataclass
@@ -55,6 +57,8 @@ class _Active:
     suspended: bool = False
     asked: bool = False  # an observation need was sent for the current wait
     repositioning: bool = False  # the goal now running drives to the step's place first
+    approaching: bool = False  # driving to the step's place before the step starts
+    started_at_s: float = 0.0
     fault_retries: int = 0
     repositions: int = 0
 
@@ -72,6 +76,7 @@ class TaskExecAgent(Agent):
         *,
         threshold: float,
         observes_before: bool,
+        places: MapServices | None = None,
     ) -> None:
         super().__init__(f"task_exec.{behavior}")
         self.behavior = behavior
@@ -81,9 +86,15 @@ class TaskExecAgent(Agent):
         self._observes_before = observes_before
         self._skills = SkillClient(self)
         self._active: _Active | None = None
+        # Where places are, to drive to the step's place first when an observation left the
+        # robot elsewhere; without it, the skill's "not at place" failure does the same later.
+        self._places = places if behavior not in NAVIGATION else None
+        self._robot = PoseWatch(self, feedback=False)
 
     def on_start(self) -> None:
         self._skills.start()
+        if self._places is not None:
+            self._robot.start()
         self.on_payload(topics.task_command(self.behavior), StepCommand, self._on_command)
         self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
 
@@ -179,9 +190,45 @@ class TaskExecAgent(Agent):
                     ObservationNeed(active.step, fact, missing, verify_now, self.now_s()),
                 )
             return
+        self._status(active.step, StepState.STARTED, "")
+        away_m = self._away_from_place(active.step)
+        if away_m is not None:
+            # Driving there is a behavior of its own, so the step's time limit counts from
+            # where the step can start.
+            active.approaching = True
+            self._approach_event(active.step, "start", f"{away_m:.2f} m from its place")
+            active.goal_id = self._skills.send(
+                NavigateGoal(place=active.step.target_place), self._on_result
+            )
+            return
+        self._begin(active)
+
+    def _begin(self, active: _Active) -> None:
+        active.started_at_s = self.now_s()
         self._send_skill(active)
         self._event(active.step, "start", "preconditions hold")
-        self._status(active.step, StepState.STARTED, "")
+
+    def _away_from_place(self, step: TaskStep) -> float | None:
+        pose = self._robot.pose
+        if self._places is None or pose is None or step.target_place is None:
+            return None
+        away_m = pose.distance_to(self._places.access_pose(step.target_place))
+        return away_m if away_m > AT_PLACE_M else None
+
+    def _approach_event(self, step: TaskStep, event: str, reason: str) -> None:
+        self.publish(
+            topics.TRACE_BEHAVIOR,
+            BehaviorEvent(
+                f"{step.step_id}.approach",
+                "task",
+                "approach",
+                (step.target_place or "",),
+                event,
+                self.now_s(),
+                reason,
+                None,
+            ),
+        )
 
     def _send_skill(self, active: _Active) -> None:
         active.repositioning = False
@@ -227,6 +274,18 @@ class TaskExecAgent(Agent):
         if active is None or active.goal_id != result.goal_id:
             return
         step = active.step
+        if active.approaching:
+            active.approaching = False
+            if result.state is SkillState.SUCCEEDED:
+                self._approach_event(step, "end", "")
+                self._begin(active)
+                return
+            self._approach_event(step, "fail", result.reason)
+            self._active = None
+            reason = f"could not drive to {step.target_place}: {result.reason}"
+            failure = result.failure if result.state is SkillState.FAILED else None
+            self._status(step, StepState.FAILED, reason, failure)
+            return
         if active.repositioning:
             self._after_reposition(active, result)
             return
@@ -244,7 +303,11 @@ class TaskExecAgent(Agent):
             ):
                 self._reposition(active, result.reason)
                 return
-            if failure.transient and active.fault_retries < MAX_FAULT_RETRIES:
+            if (
+                failure.transient
+                and active.fault_retries < MAX_FAULT_RETRIES
+                and self._retry_fits(active)
+            ):
                 active.fault_retries += 1
                 self._event(step, "retry", f"{result.reason}; trying again")
                 self._send_skill(active)
@@ -258,6 +321,14 @@ class TaskExecAgent(Agent):
             self._active = None
             self._event(step, "fail", f"canceled: {result.reason}")
             self._status(step, StepState.FAILED, f"canceled: {result.reason}")
+
+    def _retry_fits(self, active: _Active) -> bool:
+        """Another try ends within the step's time limit; if not, the step fails and the task
+        decision plans a new one, with a limit of its own."""
+        limit = active.step.max_duration_s
+        if limit is None:
+            return True
+        return self.now_s() - active.started_at_s + active.step.estimate_s <= limit
 
     def _after_reposition(self, active: _Active, result: SkillResult) -> None:
         if result.state is SkillState.SUCCEEDED:

@@ -239,6 +239,7 @@ class AgentBuilder:
             self._decay,
             threshold=self._scenario.knowledge.threshold,
             observes_before=behavior == "fetch",
+            places=self._context.services,
         )
 
 

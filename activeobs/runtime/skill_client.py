@@ -68,13 +68,17 @@ class SkillClient:
 class PoseWatch:
     """The robot's last known pose, from the start announcement, feedback and results."""
 
-    def __init__(self, agent: Agent) -> None:
+    def __init__(self, agent: Agent, *, feedback: bool = True) -> None:
         self._agent = agent
+        self._feedback = feedback
         self.pose: Pose2D | None = None
 
     def start(self) -> None:
+        """`feedback=False`: the pose only where goals end, which is where an idle robot is;
+        spares the agent a message per tick."""
         self._agent.on_payload(topics.ROBOT_POSE, RobotPose, self._on_pose)
-        self._agent.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
+        if self._feedback:
+            self._agent.on_payload(topics.ROBOT_FEEDBACK, BridgedFeedback, self._on_feedback)
         self._agent.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
 
     def _on_pose(self, msg: RobotPose) -> None:

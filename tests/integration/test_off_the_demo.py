@@ -13,7 +13,7 @@ import pytest
 from activeobs.experiments.run import RunArtifacts, RunContext, run_scenario
 from activeobs.runtime.outcome import Outcome
 from activeobs.scenario.checks import check_scenario
-from activeobs.scenario.schema import Furniture, FurnitureKind, ReaderEvent, Scenario
+from activeobs.scenario.schema import Book, Furniture, FurnitureKind, ReaderEvent, Scenario
 from tests.integration.conftest import behavior_events, trace_records
 
 SCHEMES = ("active", "reactive", "accompanying", "oracle")
@@ -86,9 +86,12 @@ def test_a_fetch_after_an_observation_moved_the_robot_drives_back_first(
     for artifacts in results.values():
         assert_all_delivered(artifacts)
     events = behavior_events(results["accompanying"].trace)
-    drove_back = [e for e in events if e["event"] == "retry" and "driving to" in e["reason"]]
-    assert drove_back and all(e["name"] == "fetch" for e in drove_back)
-    assert not any(e["event"] == "fail" and e["name"] == "fetch" for e in events)
+    # It drives back as a behavior of its own, before the fetch starts: the fetch keeps to its
+    # limit and never fails for being in the wrong place.
+    approaches = [e for e in events if e["name"] == "approach" and e["event"] == "end"]
+    assert approaches and all(e["args"][0].startswith("shelf_") for e in approaches)
+    assert not any(e["event"] in ("fail", "retry") and e["name"] == "fetch" for e in events)
+    assert results["accompanying"].metrics.deadline_overruns == 0
 
 
 def test_active_without_detours_still_delivers(library_scenario: Scenario) -> None:
@@ -113,35 +116,60 @@ def test_books_on_tables_are_fetched_by_every_scheme(library_scenario: Scenario)
         assert ["book_3", "table_1"] in fetched
 
 
-def test_a_destination_filled_by_readers_is_an_explained_give_up(
-    library_scenario: Scenario,
-) -> None:
-    # table_4 has one slot, and a reader fills it with book_3 before book_1 arrives.
+def _one_slot_table_4(scenario: Scenario, *extra: Book, filler: str) -> Scenario:
+    """table_4 (book_1's destination) has one slot, and a reader fills it at t = 5."""
     furniture = tuple(
-        changed(f, slots=1) if f.name == "table_4" else f for f in library_scenario.world.furniture
+        changed(f, slots=1) if f.name == "table_4" else f for f in scenario.world.furniture
     )
-    readers = changed(
-        library_scenario.readers,
-        events=(
-            library_scenario.readers.events[0],
-            ReaderEvent(t_s=5.0, book="book_3", from_place="shelf_3", to_place="table_4"),
-        ),
+    books = (*scenario.books, *extra)
+    source = next(b.place for b in books if b.name == filler)
+    if filler == "book_3":
+        source = "shelf_3"
+    events = (
+        scenario.readers.events[0],
+        ReaderEvent(t_s=5.0, book=filler, from_place=source, to_place="table_4"),
     )
-    scenario = valid(
+    return valid(
         changed(
-            library_scenario,
-            world=changed(library_scenario.world, furniture=furniture),
-            readers=readers,
+            scenario,
+            world=changed(scenario.world, furniture=furniture),
+            books=books,
+            readers=changed(scenario.readers, events=events),
         )
     )
+
+
+def test_a_destination_filled_for_a_while_is_delivered_to_later(library_scenario: Scenario) -> None:
+    # book_3 fills table_4; the robot parks book_1 elsewhere, and delivers it once it has taken
+    # book_3 away to its own destination.
+    scenario = _one_slot_table_4(library_scenario, filler="book_3")
+    for scheme, artifacts in runs(scenario, ("active", "reactive", "accompanying")).items():
+        assert_all_delivered(artifacts)
+        placed = [
+            tuple(e["args"])
+            for e in behavior_events(artifacts.trace)
+            if e["name"] == "place" and e["event"] == "end"
+        ]
+        assert placed[0][0] == "book_1" and placed[0][1] != "table_4", scheme  # parked
+        assert ("book_1", "table_4") in placed
+
+
+def test_a_destination_full_for_good_is_an_explained_give_up(library_scenario: Scenario) -> None:
+    # A book no task moves fills table_4 for the rest of the run.
+    spare = Book(name="book_9", marker_id=9, place="shelf_4")
+    scenario = _one_slot_table_4(library_scenario, spare, filler="book_9")
     for scheme, artifacts in runs(scenario, ("active", "reactive", "accompanying")).items():
         m = artifacts.metrics
         assert m.outcome == "failed", f"{scheme}: {m.reason}"
         assert "book_1: table_4 is full" in m.reason
-        assert m.failed_task_behaviors <= 2  # no livelock of failed places
-        finished = [
-            r["msg"] for r in trace_records(artifacts.trace) if r["topic"] == "run/finished"
+        failed_places = [
+            e
+            for e in behavior_events(artifacts.trace)
+            if e["name"] == "place" and e["event"] == "fail"
         ]
+        assert 1 <= len(failed_places) <= 3  # tried again a bounded number of times
+        records = trace_records(artifacts.trace)
+        finished = [r["msg"] for r in records if r["topic"] == "run/finished"]
         assert [g["task"] for g in finished[0]["given_up"]] == ["book_1"]
         # The robot does not carry the book to the end: it puts it down elsewhere.
         placed = [
