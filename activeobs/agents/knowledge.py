@@ -3,13 +3,19 @@
 It applies the evidence that execution agents report (scans, task effects), publishes every
 change so that replicas stay in step, and flags beliefs whose confidence fell below the
 threshold (the input of Algorithm 3). Nobody else writes knowledge.
+
+A scan's sighting of an object at a place is the fact of the object's observable predicate
+(`locators`: object -> the domain's predicate for it); a place the scan covered without seeing
+an object is negative knowledge about it there, recorded for the objects the tasks care about
+and for those believed there.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
-from activeobs.domain.facts import Fact
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.base import ChangeKind, KnowledgeBase, KnowledgeChange, Source
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
@@ -22,6 +28,7 @@ class KnowledgeAgent(Agent):
         kb: KnowledgeBase,
         *,
         threshold: float,
+        locators: Mapping[str, Observable],
         watched_objects: tuple[str, ...],
         sighting_confidence: float = 1.0,
         absence_confidence: float = 1.0,
@@ -30,16 +37,17 @@ class KnowledgeAgent(Agent):
         super().__init__(name)
         self._kb = kb
         self._threshold = threshold
+        self._locators = locators
         # Negative knowledge is recorded for these objects (the ones the tasks care about);
-        # recording the absence of every catalogued book from every scanned place would grow
-        # without bound in a real library.
+        # recording the absence of every catalogued object from every scanned place would grow
+        # without bound in a real building.
         self._watched = watched_objects
         self._sighting_confidence = sighting_confidence
         self._absence_confidence = absence_confidence
-        self._books_on: dict[str, set[str]] = {}
+        self._predicates = {o.predicate: o for o in locators.values()}
+        self._objects_at: dict[str, set[str]] = {}
         for belief in kb.beliefs():
-            if belief.fact.predicate == "on":
-                self._books_on.setdefault(belief.fact.args[1], set()).add(belief.fact.args[0])
+            self._index(belief.fact.predicate, belief.fact.args, add=True)
 
     @property
     def kb(self) -> KnowledgeBase:
@@ -50,6 +58,7 @@ class KnowledgeAgent(Agent):
         return KnowledgeAgent(
             kb,
             threshold=self._threshold,
+            locators=self._locators,
             watched_objects=self._watched,
             sighting_confidence=self._sighting_confidence,
             absence_confidence=self._absence_confidence,
@@ -75,28 +84,18 @@ class KnowledgeAgent(Agent):
 
     def _snapshot(self) -> KnowledgeDelta:
         changes: list[BeliefChange] = []
-        for belief in self._kb.beliefs():
-            changes.append(
-                BeliefChange(
-                    "asserted",
-                    belief.fact,
-                    str(belief.source),
-                    belief.observed_at_s,
-                    belief.initial_confidence,
-                    "snapshot",
+        for kind, beliefs in (("asserted", self._kb.beliefs()), ("denied", self._kb.negatives())):
+            for belief in beliefs:
+                changes.append(
+                    BeliefChange(
+                        kind,
+                        belief.fact,
+                        str(belief.source),
+                        belief.observed_at_s,
+                        belief.initial_confidence,
+                        "snapshot",
+                    )
                 )
-            )
-        for belief in self._kb.negatives():
-            changes.append(
-                BeliefChange(
-                    "denied",
-                    belief.fact,
-                    str(belief.source),
-                    belief.observed_at_s,
-                    belief.initial_confidence,
-                    "snapshot",
-                )
-            )
         return KnowledgeDelta(self.now_s(), tuple(changes), snapshot=True)
 
     def _on_update(self, update: KnowledgeUpdate) -> None:
@@ -126,10 +125,13 @@ class KnowledgeAgent(Agent):
         changes: list[KnowledgeChange] = []
         seen_at: dict[str, set[str]] = {}
         for sighting in scan.sightings:
-            seen_at.setdefault(sighting.place, set()).add(sighting.book)
+            locator = self._locators.get(sighting.object)
+            if locator is None:
+                continue  # a marker of something no task locates
+            seen_at.setdefault(sighting.place, set()).add(sighting.object)
             changes += self._track(
                 self._kb.tell(
-                    Fact("on", (sighting.book, sighting.place)),
+                    locator.fact(sighting.object, sighting.place),
                     t_s=scan.t_s,
                     source=Source.OBSERVED,
                     confidence=self._sighting_confidence,
@@ -138,31 +140,41 @@ class KnowledgeAgent(Agent):
             )
         for place in scan.places_covered:
             seen = seen_at.get(place, set())
-            # Watched books not seen there, and any book believed there but not seen: gone.
-            believed_here = sorted(self._books_on.get(place, set()))
-            absent = [b for b in dict.fromkeys([*self._watched, *believed_here]) if b not in seen]
-            for book in absent:
+            # Watched objects not seen there, and anything believed there but not seen: gone.
+            believed_here = sorted(self._objects_at.get(place, set()))
+            absent = [o for o in dict.fromkeys([*self._watched, *believed_here]) if o not in seen]
+            for obj in absent:
+                locator = self._locators.get(obj)
+                if locator is None:
+                    continue
                 changes += self._track(
                     self._kb.tell_not(
-                        Fact("on", (book, place)),
+                        locator.fact(obj, place),
                         t_s=scan.t_s,
                         source=Source.OBSERVED,
                         confidence=self._absence_confidence,
-                        reason=f"{update.reason}: not seen on covered {place}",
+                        reason=f"{update.reason}: not seen at covered {place}",
                     )
                 )
         return changes
 
+    def _index(self, predicate: str, args: tuple[str, ...], *, add: bool) -> None:
+        locator = self._predicates.get(predicate)
+        if locator is None:
+            return
+        obj, place = args[locator.object_index], args[locator.place_index]
+        if add:
+            self._objects_at.setdefault(place, set()).add(obj)
+        else:
+            self._objects_at.get(place, set()).discard(obj)
+
     def _track(self, changes: list[KnowledgeChange]) -> list[KnowledgeChange]:
-        """Keep the index of books believed on each place in step with the base."""
+        """Keep the index of objects believed at each place in step with the base."""
         for change in changes:
-            if change.fact.predicate != "on":
-                continue
-            book, place = change.fact.args
-            if change.kind in (ChangeKind.ASSERTED, ChangeKind.REFRESHED):
-                self._books_on.setdefault(place, set()).add(book)
-            elif change.kind in (ChangeKind.RETRACTED, ChangeKind.DENIED):
-                self._books_on.get(place, set()).discard(book)
+            added = change.kind in (ChangeKind.ASSERTED, ChangeKind.REFRESHED)
+            removed = change.kind in (ChangeKind.RETRACTED, ChangeKind.DENIED)
+            if added or removed:
+                self._index(change.fact.predicate, change.fact.args, add=added)
         return changes
 
     @staticmethod

@@ -2,12 +2,16 @@
 
 The knowledge management agent owns the base and publishes each change; a replica replays the
 changes in order into a private `KnowledgeBase`, so it answers the same questions with no
-request on the bus. Confidence is computed from the clock time passed in.
+request on the bus. Confidence is computed from the clock time passed in. Where an object is
+comes from the domain's observable predicate for it (`locators`: object -> predicate).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from activeobs.domain.facts import Fact
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.base import Belief, KnowledgeBase, Source
 from activeobs.knowledge.decay import DecayModel
 from activeobs.runtime.messages import BeliefChange, KnowledgeDelta
@@ -15,8 +19,10 @@ from activeobs.schemes.base import Confidence
 
 
 class KnowledgeView(Confidence):
-    def __init__(self, decay: DecayModel) -> None:
-        self._kb = KnowledgeBase(decay)
+    def __init__(self, decay: DecayModel, locators: Mapping[str, Observable]) -> None:
+        functional = {o.predicate: 1 for o in locators.values()}
+        self._kb = KnowledgeBase(decay, functional)
+        self._locators = locators
         self.synced = False
 
     def apply(self, delta: KnowledgeDelta) -> None:
@@ -48,9 +54,16 @@ class KnowledgeView(Confidence):
     def confidence(self, fact: Fact, now_s: float) -> float:
         return self._kb.confidence(fact, now_s)
 
+    def locator(self, obj: str) -> Observable | None:
+        return self._locators.get(obj)
+
     def place_of(self, obj: str) -> str | None:
-        belief = self._kb.value_of("on", (obj,))
-        return None if belief is None else belief.fact.args[1]
+        """Where `obj` is believed to be; None when nobody knows (or it is not located)."""
+        locator = self._locators.get(obj)
+        if locator is None:
+            return None
+        belief = self._kb.value_of(locator.predicate, (obj,))
+        return None if belief is None else locator.place_of(belief.fact)
 
     def known_absent(self, fact: Fact, now_s: float, threshold: float) -> bool:
         """A recent enough negative observation says the fact does not hold."""
@@ -63,6 +76,3 @@ class KnowledgeView(Confidence):
             )
             >= threshold
         )
-
-    def holds_flag(self, predicate: str, args: tuple[str, ...]) -> bool:
-        return self._kb.belief(Fact(predicate, args)) is not None

@@ -1,12 +1,12 @@
 """What agents may know of the static map: poses of places, viewpoints, travel times.
 
-The map is the robot's own (it navigates with it); it says nothing about where books are.
+The map is the robot's own (it navigates with it); it says nothing about where objects are.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Protocol
 
 from activeobs.scenario.schema import Scenario
@@ -61,7 +61,7 @@ class FloorPlanServices:
         self._turn_radps = estimator.motion.angular_speed_radps
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> FloorPlanServices:
+    def from_scenario(cls, scenario: Scenario, *, scan_s: float = 0.0) -> FloorPlanServices:
         floorplan = FloorPlan.from_scenario(scenario)
         planner = PathPlanner(floorplan, scenario.robot.radius_m)
         motion = MotionModel.from_scenario(scenario.robot)
@@ -80,7 +80,7 @@ class FloorPlanServices:
             floorplan,
             NavigationEstimator(floorplan, planner, motion),
             viewpoints,
-            scan_s=scenario.durations.scan_s,
+            scan_s=scan_s,
         )
 
     def with_scan_s(self, scan_s: float) -> FloorPlanServices:
@@ -111,8 +111,13 @@ class FloorPlanServices:
         turn = abs(wrap_angle(heading(pose.xy(), look) - pose.yaw_rad))
         return turn / self._turn_radps + self._scan_s
 
-    def place_travel_s(self, a: str, b: str, here: Pose2D) -> float:
-        """Between named places (or 'here', the robot's pose), for the task planner's costs."""
-        start = here if a == "here" else self.access_pose(a)
-        goal = here if b == "here" else self.access_pose(b)
-        return self.travel_s(start, goal)
+    def place_travel_s(
+        self, pairs: Sequence[tuple[str, str]], here: Pose2D, *, here_name: str = "here"
+    ) -> list[float]:
+        """Between named places (or `here_name`: the robot's pose), for the task planner's
+        costs, all at once."""
+
+        def pose(name: str) -> Pose2D:
+            return here if name == here_name else self.access_pose(name)
+
+        return [self.travel_s(pose(a), pose(b)) for a, b in pairs]

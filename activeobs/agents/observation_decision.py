@@ -16,9 +16,13 @@ from __future__ import annotations
 
 import msgspec
 
+from collections.abc import Mapping
+
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
+from activeobs.domain.interface import Domain
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.base import Source
 from activeobs.knowledge.decay import DecayModel
 from activeobs.runtime import topics
@@ -38,36 +42,48 @@ from activeobs.schemes.base import ObservationScheme
 Key = tuple[ObservationKind, Fact]
 
 
-def _key(kind: ObservationKind, target: Fact) -> Key:
-    if kind is ObservationKind.SEARCH:
-        return (kind, Fact(target.predicate, (target.args[0], "?")))
-    return (kind, target)
-
-
 class ObservationDecisionAgent(Agent):
     def __init__(
         self,
+        domain: Domain,
         scheme: ObservationScheme,
         decay: DecayModel,
         *,
         threshold: float,
-        search_order: tuple[str, ...],
-        search_fallback: tuple[str, ...] = (),
+        locators: Mapping[str, Observable],
         search_passes: int = 3,
         name: str = "observation_decision",
     ) -> None:
         super().__init__(name)
+        self._domain = domain
         self._scheme = scheme
-        self._view = KnowledgeView(decay)
+        self._view = KnowledgeView(decay, locators)
+        self._locators = locators
         self._threshold = threshold
-        self._search_order = search_order
-        self._search_fallback = search_fallback
         self._search_passes = search_passes
         self._pending: dict[Key, ObservationGoal] = {}
         self._created_at_s: dict[str, float] = {}
         self._passes: dict[str, int] = {}
         self._steps: tuple[TaskStep, ...] = ()
         self._count = 0
+
+    # --- facts of the domain ------------------------------------------------------------------
+
+    def _object(self, target: Fact) -> str:
+        """The object an observation target is about."""
+        return self._domain.observables[target.predicate].object_of(target)
+
+    def _sought(self, obj: str) -> Fact:
+        """What a search for `obj` establishes: its observable fact, place unknown."""
+        locator = self._locators.get(obj)
+        if locator is None:
+            raise ValueError(f"{obj} is not located by any observable predicate")
+        return locator.fact(obj, "?")
+
+    def _key(self, kind: ObservationKind, target: Fact) -> Key:
+        if kind is ObservationKind.SEARCH:
+            return (kind, self._sought(self._object(target)))
+        return (kind, target)
 
     def on_start(self) -> None:
         self.on_payload(topics.PLAN_SEQUENCE, TaskSequence, self._on_sequence)
@@ -109,17 +125,17 @@ class ObservationDecisionAgent(Agent):
         needed: set[Key] = set()
         for step in self._steps:
             for obj in step.missing:
-                needed.add(_key(ObservationKind.SEARCH, Fact("on", (obj, "?"))))
+                needed.add((ObservationKind.SEARCH, self._sought(obj)))
             for fact in step.preconditions:
-                needed.add(_key(ObservationKind.VERIFY, fact))
-                needed.add(_key(ObservationKind.SEARCH, fact))
+                needed.add(self._key(ObservationKind.VERIFY, fact))
+                needed.add(self._key(ObservationKind.SEARCH, fact))
         return needed
 
     # --- requests from task execution agents --------------------------------------------------
 
     def _on_need(self, need: ObservationNeed) -> None:
         if need.missing is not None:
-            target = Fact("on", (need.missing, "?"))
+            target = self._sought(need.missing)
             self._ensure(
                 ObservationKind.SEARCH,
                 target,
@@ -139,7 +155,7 @@ class ObservationDecisionAgent(Agent):
     # --- Algorithms 2 and 3 -------------------------------------------------------------------
 
     def _on_outcome(self, outcome: ObservationOutcome) -> None:
-        key = _key(outcome.kind, outcome.target)
+        key = self._key(outcome.kind, outcome.target)
         goal = self._pending.get(key)
         if goal is None or goal.obs_id != outcome.obs_id:
             return
@@ -147,43 +163,45 @@ class ObservationDecisionAgent(Agent):
         if result in (ObservationResult.CONFIRMED, ObservationResult.FOUND):
             del self._pending[key]
             # Found: a later search for it starts counting its passes again.
-            self._passes.pop(goal.target.args[0], None)
+            self._passes.pop(self._object(goal.target), None)
         elif result is ObservationResult.REFUTED:
             del self._pending[key]
             self._after_refuted(goal, outcome.reason)
         elif result is ObservationResult.NOT_FOUND:
             del self._pending[key]
-            book = goal.target.args[0]
-            passes = self._passes.get(book, 0) + 1
-            self._passes[book] = passes
+            obj = self._object(goal.target)
+            passes = self._passes.get(obj, 0) + 1
+            self._passes[obj] = passes
             if passes < self._search_passes:
                 self._ensure(
                     ObservationKind.SEARCH,
                     goal.target,
                     None,
                     blocking=goal.blocking,
-                    reason=f"pass {passes + 1}: {book} may have moved meanwhile",
+                    reason=f"pass {passes + 1}: {obj} may have moved meanwhile",
                     for_step=goal.for_step,
                 )
             else:
-                self.decide(f"give up on {book}", f"not found in {passes} full searches")
+                self.decide(f"give up on {obj}", f"not found in {passes} full searches")
                 self.publish(topics.OBSERVATION_EXHAUSTED, outcome)
 
     def _after_refuted(self, goal: ObservationGoal, reason: str) -> None:
-        book = goal.target.args[0]
+        obj = self._object(goal.target)
         if not self._scheme.searches_after_refuted_verify:
             return
         # The outcome may arrive before the knowledge change it caused: a belief in the very
-        # fact that was refuted does not count as knowing where the book is.
-        if self._view.place_of(book) not in (None, goal.target.args[1]):
+        # fact that was refuted does not count as knowing where the object is.
+        refuted_at = self._domain.observables[goal.target.predicate].place_of(goal.target)
+        if self._view.place_of(obj) not in (None, refuted_at):
             return
         self._ensure(
             ObservationKind.SEARCH,
-            Fact("on", (book, "?")),
+            self._sought(obj),
             None,
             blocking=goal.blocking,
             reason=f"Algorithm 2: verify of {goal.target} refuted ({reason})",
             for_step=goal.for_step,
+            last_known=refuted_at,
         )
 
     def _on_stale(self, stale: StaleFact) -> None:
@@ -203,11 +221,11 @@ class ObservationDecisionAgent(Agent):
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
         self._view.apply(delta)
         for key, goal in list(self._pending.items()):
-            book = goal.target.args[0]
+            obj = self._object(goal.target)
             if goal.kind is ObservationKind.SEARCH:
-                place = self._view.place_of(book)
+                place = self._view.place_of(obj)
                 if place is not None:
-                    self._withdraw(key, f"{book} is now known on {place}")
+                    self._withdraw(key, f"{obj} is now known at {place}")
                 continue
             belief = self._view.belief(goal.target)
             if belief is None:
@@ -231,8 +249,9 @@ class ObservationDecisionAgent(Agent):
         blocking: bool,
         reason: str,
         for_step: str | None = None,
+        last_known: str | None = None,
     ) -> None:
-        key = _key(kind, target)
+        key = self._key(kind, target)
         step_id = step.step_id if step is not None else for_step
         existing = self._pending.get(key)
         if existing is not None:
@@ -252,13 +271,17 @@ class ObservationDecisionAgent(Agent):
                 self.publish(topics.observation_assign(kind), ObservationAssignment(goal))
             return
         self._count += 1
+        obj = self._object(target)
+        fallback: tuple[str, ...] = ()
         if kind is ObservationKind.VERIFY:
-            places: tuple[str, ...] = (target.args[1],)
+            places: tuple[str, ...] = (self._domain.observables[target.predicate].place_of(target),)
             target_fact = target
         else:
-            places = self._search_order
-            target_fact = Fact("on", (target.args[0], "?"))
-        repeated = self._passes.get(target_fact.args[0], 0) > 0
+            tiers = self._domain.search_places(obj, last_known)
+            places = tiers[0] if tiers else ()
+            fallback = tuple(p for tier in tiers[1:] for p in tier)
+            target_fact = self._sought(obj)
+        repeated = self._passes.get(obj, 0) > 0
         goal = ObservationGoal(
             f"{kind}-{self._count}",
             kind,
@@ -268,7 +291,7 @@ class ObservationDecisionAgent(Agent):
             blocking,
             reason,
             trust_negatives=not repeated,
-            fallback=self._search_fallback if kind is ObservationKind.SEARCH else (),
+            fallback=fallback,
         )
         self._pending[key] = goal
         self._created_at_s[goal.obs_id] = self.now_s()

@@ -10,12 +10,13 @@ covered to knowledge management, and releases the robot.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
-from activeobs.domain.facts import Fact
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillResult, SkillState
 from activeobs.runtime import topics
@@ -40,7 +41,6 @@ from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
-NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 AT_VIEWPOINT_M = 0.05
 EXACT_PER_PLACE = 4
 
@@ -81,16 +81,23 @@ class ObservationExecAgent(Agent):
         decay: DecayModel,
         services: MapServices,
         *,
+        observables: Mapping[str, Observable],
+        locators: Mapping[str, Observable],
+        navigations: frozenset[str],
         threshold: float,
         max_detour_s: float,
         limit_s: float | None,
+        scan_s: float,
         trigger_period_s: float = 1.0,
         retry_after_s: float = 2.0,
     ) -> None:
         super().__init__(f"observation_exec.{kind}")
         self.kind = kind
         self._scheme = scheme
-        self._view = KnowledgeView(decay)
+        self._view = KnowledgeView(decay, locators)
+        self._observables = observables
+        self._navigations = navigations
+        self._scan_s = scan_s
         self._map = services
         self._threshold = threshold
         self._max_detour_s = max_detour_s
@@ -167,7 +174,7 @@ class ObservationExecAgent(Agent):
             self._running_steps.add(step.step_id)
         else:
             self._running_steps.discard(step.step_id)
-        if step.behavior in NAVIGATION:
+        if step.behavior in self._navigations:
             if status.state in (StepState.STARTED, StepState.RESUMED):
                 self._nav = step
             elif status.state is not StepState.SUSPENDED:
@@ -192,7 +199,8 @@ class ObservationExecAgent(Agent):
         if goal.kind is ObservationKind.VERIFY:
             return list(goal.places)
         scanned = self._scanned.get(goal.obs_id, set())
-        book = goal.target.args[0]
+        observable = self._observables[goal.target.predicate]
+        obj = observable.object_of(goal.target)
         now = self.now_s()
         trusted = self._scheme.uses_negative_knowledge and goal.trust_negatives
         for tier in (goal.places, goal.fallback):
@@ -200,7 +208,7 @@ class ObservationExecAgent(Agent):
             for place in tier:
                 if place in scanned:
                     continue
-                fact = Fact("on", (book, place))
+                fact = observable.fact(obj, place)
                 if trusted and self._view.known_absent(fact, now, self._threshold):
                     continue
                 places.append(place)
@@ -406,7 +414,8 @@ class ObservationExecAgent(Agent):
     def _scan(self, place: str) -> None:
         run = self._run
         assert run is not None
-        run.skill_id = self._skills.send(ScanGoal(place=place), self._on_scan_done)
+        scan = ScanGoal(place=place, nominal_s=self._scan_s)
+        run.skill_id = self._skills.send(scan, self._on_scan_done)
 
     def _on_scan_done(self, result: SkillResult) -> None:
         run = self._run
@@ -423,33 +432,34 @@ class ObservationExecAgent(Agent):
             KnowledgeUpdate(scan.t_s, f"{run.goal.kind} {run.goal.obs_id}", scan=scan),
         )
         goal = run.goal
-        book = goal.target.args[0]
+        observable = self._observables[goal.target.predicate]
+        obj = observable.object_of(goal.target)
         assert run.place is not None
         run.scanned.append(run.place)
         covered = set(scan.places_covered) | {run.place}
         self._scanned.setdefault(goal.obs_id, set()).update(covered)
-        seen_at = [s.place for s in scan.sightings if s.book == book]
+        seen_at = [s.place for s in scan.sightings if s.object == obj]
         if goal.kind is ObservationKind.VERIFY:
-            place = goal.target.args[1]
+            place = observable.place_of(goal.target)
             if place in seen_at:
-                self._finish(ObservationResult.CONFIRMED, f"{book} seen on {place}")
+                self._finish(ObservationResult.CONFIRMED, f"{obj} seen at {place}")
             elif place in scan.places_covered:
-                where = f", seen on {seen_at[0]}" if seen_at else ""
-                self._finish(ObservationResult.REFUTED, f"{book} not on {place}{where}")
+                where = f", seen at {seen_at[0]}" if seen_at else ""
+                self._finish(ObservationResult.REFUTED, f"{obj} not at {place}{where}")
             else:
                 self._finish(ObservationResult.ABORTED, f"{place} not covered by the scan")
             return
         if seen_at:
-            self._finish(ObservationResult.FOUND, f"{book} seen on {seen_at[0]}", seen_at[0])
+            self._finish(ObservationResult.FOUND, f"{obj} seen at {seen_at[0]}", seen_at[0])
         elif run.stopping:
             self._finish(ObservationResult.ABORTED, run.stopping)
         elif run.yielding:
-            self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}; {run.yielding}")
+            self._finish(ObservationResult.PARTIAL, f"{obj} not at {run.place}; {run.yielding}")
         elif run.blocking:
             run.places = [p for p in run.places if p in self._candidates(goal)]
             self._next_place()
         else:
-            self._finish(ObservationResult.PARTIAL, f"{book} not on {run.place}")
+            self._finish(ObservationResult.PARTIAL, f"{obj} not at {run.place}")
 
     # --- its own time limit ---------------------------------------------------------------------
 

@@ -46,7 +46,6 @@ from activeobs.runtime.skill_client import PoseWatch
 from activeobs.schemes.base import Admission
 from activeobs.world.pose import Pose2D
 
-NAVIGATION_BEHAVIORS = frozenset({"goto_shelf", "goto_table"})
 
 
 @dataclass(frozen=True)
@@ -128,12 +127,14 @@ class SchedulerAgent(Agent):
         self,
         estimator: MapServices,
         *,
+        navigations: frozenset[str],
         safety_margin_s: float,
         admission: Admission = Admission.DEADLINE_SAFE,
         name: str = "scheduler",
     ) -> None:
         super().__init__(name)
         self._estimator = estimator
+        self._navigations = navigations  # the behaviors an observation may suspend
         self._margin_s = safety_margin_s
         self._admission = admission
         self._denied: dict[str, str] = {}
@@ -246,7 +247,7 @@ class SchedulerAgent(Agent):
             self._reply(envelope, request, True, reason)
             return
         step = current.step
-        if step.behavior not in NAVIGATION_BEHAVIORS or current.state is not StepState.STARTED:
+        if step.behavior not in self._navigations or current.state is not StepState.STARTED:
             self._reply(envelope, request, False, f"{step.behavior} cannot be suspended")
             return
         check = self._check(request, current)

@@ -1,25 +1,29 @@
 """Task decision agent: plans the task behavior sequence from knowledge and goals.
 
-It builds a planning problem from its replica of the knowledge base, solves it through a
-`TaskPlanner` (PDDL, unified-planning), and publishes the sequence. It replans only when knowledge
-changes something the remaining plan depends on (a precondition no longer believed, a missing
-object found) or a task behavior fails, and at most once per instant: changes that arrive
-together are planned for together.
+It builds a planning state from its replica of the knowledge base and the robot's own facts
+(kept by applying the PDDL effects of the steps that succeeded), has the domain plan it
+(PDDL, unified-planning), and publishes the sequence. It replans only when knowledge changes
+something the remaining plan depends on (a precondition no longer believed, a missing object
+found, a goal seen done or undone) or a task behavior fails, and at most once per instant:
+changes that arrive together are planned for together.
 
 It also decides when to give a task up, each time with a reason that ends up in the run's
 outcome: an object that repeated searches did not find, a task whose behaviors keep failing, a
-destination that is full or cannot be reached. An object that must be found first is asked for
-again each time it is lost again, a bounded number of times.
+destination that stays full or cannot be reached. An object that must be found first is asked
+for again each time it is lost again, a bounded number of times. A held object whose task was
+given up, or whose destination is full, is put down where there is room.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.domain.behaviors import TaskStep
-from activeobs.domains.library import LibraryDomain, PlanningState
+from activeobs.domain.facts import Fact
+from activeobs.domain.interface import Domain, PlanningState
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner
@@ -37,28 +41,30 @@ from activeobs.runtime.messages import (
     RunFinished,
     StepState,
     StepStatus,
+    TaskDone,
     TaskSequence,
 )
 from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
-TravelCost = Callable[[str, str, Pose2D], float]
+Travel = Callable[[Sequence[tuple[str, str]], Pose2D], Sequence[float]]
+"""Travel times between named locations (the domain's `here` is the pose given)."""
 
 MAX_TASK_FAILURES = 3  # failed behaviors of one task (after their own retries) before giving up
 MAX_ASKS = 4  # times an object that must be found first is asked for, lost again, asked again
-NAVIGATIONS = frozenset({"goto_shelf", "goto_table"})
 
 
 class TaskDecisionAgent(Agent):
     def __init__(
         self,
-        domain: LibraryDomain,
+        domain: Domain,
         planner: TaskPlanner,
         scheme: ObservationScheme,
         decay: DecayModel,
-        travel_cost_s: TravelCost,
+        travel: Travel,
         *,
-        tasks: tuple[tuple[str, str], ...],
+        tasks: tuple[Fact, ...],
+        locators: Mapping[str, Observable],
         start_pose: Pose2D,
         planner_timeout_s: float = 10.0,
         memo: PlanMemo | None = None,
@@ -69,19 +75,26 @@ class TaskDecisionAgent(Agent):
         self._memo = memo
         self._scheme = scheme
         self._planner = planner
-        self._view = KnowledgeView(decay)
-        self._travel = travel_cost_s
+        self._view = KnowledgeView(decay, locators)
+        self._locators = locators
+        self._travel = travel
         self._timeout_s = planner_timeout_s
-        self._goals: dict[str, str] = dict(tasks)
+        self._tasks: dict[str, Fact] = {domain.task_object(g): g for g in tasks}
+        # Every object a goal is about names its task: the patient of a delivery too.
+        self._task_of_object: dict[str, str] = {}
+        for task, goal in self._tasks.items():
+            for obj in domain.goal_objects(goal):
+                self._task_of_object.setdefault(obj, task)
         self._delivered: list[str] = []
         self._given_up: dict[str, GivenUp] = {}
         self._failures: Counter[str] = Counter()
-        self._full: Counter[str] = Counter()  # destinations a place behavior found full
-        # Tasks whose goal knowledge says holds already (the object seen on its destination),
-        # without the robot delivering it: not planned for while the belief lasts.
+        self._full: Counter[str] = Counter()  # destinations a behavior found full
+        # Tasks whose goal knowledge says holds already (an object seen on its destination),
+        # without the robot achieving it: not planned for while the belief lasts.
         self._seen_done: set[str] = set()
-        self._holding: str | None = None
-        self._at: str = "here"
+        self._self: set[Fact] = set(domain.initial_robot_facts())  # the robot's own facts
+        self._picked_from: dict[str, str] = {}
+        self._at: str = domain.here
         self._pose = start_pose
         self._running: StepStatus | None = None
         self._remaining: tuple[TaskStep, ...] = ()
@@ -104,27 +117,33 @@ class TaskDecisionAgent(Agent):
     def waiting_for(self) -> str:
         if self._finished:
             return ""
-        parts = [f"tasks left: {', '.join(sorted(self._goals)) or 'none'}"]
-        if self._holding is not None:
-            parts.append(f"holding {self._holding}")
+        parts = [f"tasks left: {', '.join(sorted(self._tasks)) or 'none'}"]
+        held = self._with_robot(self._self)
+        if held:
+            parts.append(f"holding {', '.join(sorted(held))}")
         if self._holding_back:
             parts.append(f"plan held until found: {', '.join(sorted(self._asked)) or 'nothing'}")
         return "; ".join(parts)
 
     # --- what the plan depends on -------------------------------------------------------------
 
+    def _with_robot(self, facts: set[Fact]) -> set[str]:
+        """Objects the robot's own facts mention: what it holds."""
+        return {a for f in facts for a in f.args if a in self._locators}
+
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
         self._view.apply(delta)
         # Found again: a later loss is a new loss, and is asked for again.
         self._asked = {obj for obj in self._asked if self._view.place_of(obj) is None}
-        for task, destination in self._goals.items():
-            seen = task != self._holding and self._view.place_of(task) == destination
+        held = self._with_robot(self._self)
+        for task, goal in self._tasks.items():
+            seen = task not in held and self._view.believed(goal)
             if seen and task not in self._seen_done:
                 self._seen_done.add(task)
-                self._replan_reasons.append(f"{task} seen on its destination {destination}")
+                self._replan_reasons.append(f"{goal} seen to hold already")
             elif not seen and task in self._seen_done:
                 self._seen_done.discard(task)
-                self._replan_reasons.append(f"{task} no longer on its destination {destination}")
+                self._replan_reasons.append(f"{goal} no longer holds")
         if delta.snapshot and self._plans == 0:
             self._replan_reasons.append("initial plan")
             return
@@ -139,7 +158,7 @@ class TaskDecisionAgent(Agent):
             for obj in step.missing:
                 place = self._view.place_of(obj)
                 if place is not None:
-                    self._replan_reasons.append(f"{obj} found on {place}")
+                    self._replan_reasons.append(f"{obj} found at {place}")
 
     def _on_status(self, status: StepStatus) -> None:
         step = status.step
@@ -149,14 +168,14 @@ class TaskDecisionAgent(Agent):
         elif status.state is StepState.SUCCEEDED:
             self._running = None
             self._apply_success(step)
-            if not set(self._goals) - self._seen_done and self._holding is None:
+            if self._nothing_left():
                 self._finish()
             elif not self._remaining:
                 # The plan is done and tasks are left (deferred ones, for instance).
                 self._replan_reasons.append(f"plan done after {step.step_id}; tasks left")
         elif status.state is StepState.FAILED:
             self._running = None
-            self._at = "here"
+            self._at = self._domain.here
             self._after_failure(step, status)
         elif (
             status.state is StepState.WITHDRAWN
@@ -165,24 +184,45 @@ class TaskDecisionAgent(Agent):
         ):
             self._running = None
 
+    def _nothing_left(self) -> bool:
+        return not set(self._tasks) - self._seen_done and not self._with_robot(self._self)
+
+    def _projected(self, step: TaskStep, facts: set[Fact], at: str) -> tuple[set[Fact], str]:
+        """The robot's own facts and place after `step` succeeds."""
+        added, deleted = self._domain.effects(step)
+        facts = (facts - set(deleted)) | {f for f in added if f.predicate not in self._observed}
+        if self._domain.is_navigation(step.behavior) and step.target_place is not None:
+            at = step.target_place
+        return facts, at
+
+    @property
+    def _observed(self) -> Mapping[str, Observable]:
+        return self._domain.observables
+
     def _apply_success(self, step: TaskStep) -> None:
-        if step.behavior in NAVIGATIONS and step.target_place is not None:
-            self._at = step.target_place
-        elif step.behavior == "fetch":
-            self._holding = step.args[0]
-            self._full.pop(step.args[1], None)  # the robot just freed a slot there
-        elif step.behavior == "place":
-            book = step.args[0]
-            self._holding = None
-            if self._goals.get(book) == step.args[1]:
-                del self._goals[book]
-                self._delivered.append(book)
+        added, deleted = self._domain.effects(step)
+        for fact in deleted:
+            locator = self._observed.get(fact.predicate)
+            if locator is not None:
+                self._picked_from[locator.object_of(fact)] = locator.place_of(fact)
+        self._self, self._at = self._projected(step, self._self, self._at)
+        for task, goal in list(self._tasks.items()):
+            if goal in added:
+                del self._tasks[task]
+                self._delivered.append(task)
+                self.publish(
+                    topics.TASK_DONE, TaskDone(task, goal, step.step_id, self.now_s())
+                )
+        for fact in deleted:
+            locator = self._observed.get(fact.predicate)
+            if locator is not None:
+                self._full.pop(locator.place_of(fact), None)  # the robot just freed a slot
 
     def _after_failure(self, step: TaskStep, status: StepStatus) -> None:
         """Replan, or give the task up when trying again cannot help or has not helped."""
         self._replan_reasons.append(f"{step.behavior} {step.step_id} failed: {status.reason}")
         task = self._task_of(step)
-        if task is None or task not in self._goals:
+        if task is None or task not in self._tasks:
             return
         failure = status.failure
         if failure == FailureKind.UNREACHABLE:
@@ -204,34 +244,31 @@ class TaskDecisionAgent(Agent):
             self._give_up(task, f"{self._failures[task]} failed behaviors; last: {status.reason}")
 
     def _task_of(self, step: TaskStep) -> str | None:
-        """The task (goal object) a step serves: its own object, or the next step's for a trip."""
-        steps = (step, *self._remaining)
-        for candidate in steps:
+        """The task a step serves: of its own objects, or the next step's for a trip."""
+        for candidate in (step, *self._remaining):
             for arg in (*candidate.args, *candidate.missing):
-                if arg in self._goals:
-                    return arg
+                if arg in self._task_of_object:
+                    return self._task_of_object[arg]
         return None
 
     def _on_exhausted(self, outcome: ObservationOutcome) -> None:
-        book = outcome.target.args[0]
-        if book != self._holding:
-            self._give_up(book, f"not found: {outcome.reason or 'every candidate place searched'}")
+        obj = self._observed[outcome.target.predicate].object_of(outcome.target)
+        task = self._task_of_object.get(obj)
+        if task is not None and obj not in self._with_robot(self._self):
+            self._give_up(task, f"not found: {outcome.reason or 'every candidate place searched'}")
 
     def _give_up(self, task: str, reason: str) -> None:
-        if task not in self._goals or task in self._given_up:
+        if task not in self._tasks or task in self._given_up:
             return
-        del self._goals[task]
+        del self._tasks[task]
         self._given_up[task] = GivenUp(task, reason, self.now_s())
         self.decide(f"give up {task}", reason)
         self._replan_reasons.append(f"{task} given up")
-        if task == self._holding:
-            # Put it back where it can go rather than carry it to the end of the run.
-            self._replan_reasons.append(f"{task} is held and has no destination")
 
     def _on_feedback(self, msg: BridgedFeedback) -> None:
         self._pose = msg.feedback.pose
         if not isinstance(msg.goal, NavigateGoal) or msg.goal.place is None:
-            self._at = "here"  # an observation moved the robot off the plan's places
+            self._at = self._domain.here  # an observation moved the robot off the plan's places
 
     def _on_result(self, msg: BridgedResult) -> None:
         self._pose = msg.result.pose
@@ -246,12 +283,16 @@ class TaskDecisionAgent(Agent):
             return
         reasons = list(dict.fromkeys(self._replan_reasons))
         self._replan_reasons.clear()
-        if not set(self._goals) - self._seen_done and self._holding is None:
+        if self._nothing_left():
             self._finish()
             return
         if self._plans and not self._scheme.replans_while_object_missing:
+            held = self._with_robot(self._self)
             missing = [
-                b for b in self._goals if b != self._holding and self._view.place_of(b) is None
+                obj
+                for task, goal in self._tasks.items()
+                for obj in self._domain.goal_objects(goal)
+                if obj not in held and obj in self._locators and self._view.place_of(obj) is None
             ]
             if missing:
                 # Hold the plan: the search for the missing object goes first. Ask for it, in
@@ -260,83 +301,90 @@ class TaskDecisionAgent(Agent):
                 if not self._holding_back:
                     self._holding_back = True
                     self.decide("hold the plan", f"{', '.join(missing)} must be found first")
-                self._ask_for(missing, now_s)
+                self._ask_for(list(dict.fromkeys(missing)), now_s)
                 return
         self._holding_back = False
         self._plan("; ".join(reasons))
 
     def _ask_for(self, missing: list[str], now_s: float) -> None:
-        for book in missing:
-            if book in self._asked or book in self._given_up:
+        for obj in missing:
+            task = self._task_of_object.get(obj, obj)
+            if obj in self._asked or task in self._given_up:
                 continue
-            self._asks[book] += 1
-            if self._asks[book] > MAX_ASKS:
-                self._give_up(book, f"lost again after being found {MAX_ASKS} times")
+            self._asks[obj] += 1
+            if self._asks[obj] > MAX_ASKS:
+                self._give_up(task, f"{obj} lost again after being found {MAX_ASKS} times")
                 continue
-            self._asked.add(book)
+            self._asked.add(obj)
             hold = TaskStep(
-                f"hold-{self._plans}-{book}-{self._asks[book]}", "hold", (book,), missing=(book,)
+                f"hold-{self._plans}-{obj}-{self._asks[obj]}", "hold", (), missing=(obj,)
             )
-            self.publish(topics.OBSERVATION_NEED, ObservationNeed(hold, None, book, False, now_s))
+            self.publish(topics.OBSERVATION_NEED, ObservationNeed(hold, None, obj, False, now_s))
 
     def _state(self) -> PlanningState:
         """The state the next plan starts from: after the running step, if it will finish."""
-        at, holding = self._at, self._holding
+        facts, at = set(self._self), self._at
         running = self._running
         if running is not None and running.state is not StepState.WAITING:
-            step = running.step
-            if step.behavior in NAVIGATIONS and step.target_place is not None:
-                at = step.target_place
-            elif step.behavior == "fetch":
-                holding = step.args[0]
-            elif step.behavior == "place":
-                holding = None
-        placed: dict[str, str] = {}
-        unlocated: list[str] = []
+            facts, at = self._projected(running.step, facts, at)
+            added, _ = self._domain.effects(running.step)
+            believed_after = set(added)
+        else:
+            believed_after = set()
+        held = self._with_robot(facts)
+        open_tasks = {t: g for t, g in self._tasks.items() if t not in self._seen_done or t in held}
         # Deliveries to a full destination wait while other tasks remain.
-        open_goals = {
-            b: t for b, t in self._goals.items() if b not in self._seen_done or b == holding
+        waiting = {
+            t for t, g in open_tasks.items() if self._full[self._destination(g) or ""] and t not in held
         }
-        waiting = {b for b, t in open_goals.items() if self._full[t] and b != holding}
-        if len(waiting) < len(open_goals):
-            open_goals = {b: t for b, t in open_goals.items() if b not in waiting}
-        for book in open_goals:
-            if book == holding:
-                continue
-            place = self._view.place_of(book)
-            if place is None:
-                unlocated.append(book)
-            else:
-                placed[book] = place
-        goals = {b: t for b, t in open_goals.items() if not self._delivered_pending(b, running)}
-        if holding is not None and (holding not in goals or self._full[goals[holding]]):
-            # Given up, or its destination is full: put it down where there is room, and come
-            # back for it (from there) once the other tasks are done.
-            goals[holding] = self._put_back_place(holding)
-        return PlanningState(
-            robot_at=at,
-            holding=holding,
-            book_places=placed,
-            goals=goals,
-            unlocated=tuple(unlocated),
-        )
+        if len(waiting) < len(open_tasks):
+            open_tasks = {t: g for t, g in open_tasks.items() if t not in waiting}
+        goals: list[Fact] = []
+        unlocated: list[str] = []
+        for task, goal in open_tasks.items():
+            if task in held and self._full[self._destination(goal) or ""]:
+                continue  # put down elsewhere first, below
+            goals.append(goal)
+            for obj in self._domain.goal_objects(goal):
+                if obj in held or obj not in self._locators:
+                    continue
+                locator = self._locators[obj]
+                placed = [f for f in believed_after if f.predicate == locator.predicate]
+                place = self._view.place_of(obj)
+                if any(locator.object_of(f) == obj for f in placed):
+                    continue  # the running step puts it there
+                if place is None:
+                    unlocated.append(obj)
+                else:
+                    facts.add(locator.fact(obj, place))
+        for obj in held:
+            if obj not in open_tasks or self._full[self._destination(open_tasks[obj]) or ""]:
+                # Given up, or its destination is full: put it down where there is room, and
+                # come back for it (from there) once the other tasks are done.
+                park = self._park_place(obj)
+                if park is not None:
+                    goals.append(self._locators[obj].fact(obj, park))
+        facts |= {f for f in believed_after if f.predicate in self._observed}
+        return PlanningState(at, tuple(facts), tuple(goals), tuple(unlocated))
 
-    def _put_back_place(self, book: str) -> str:
-        """Where a held object whose task was given up goes: the nearest free table."""
-        pose = self._pose
-        candidates = sorted(t for t in self._domain.tables if not self._full[t])
-        if not candidates:
-            candidates = sorted(self._domain.tables)
-        return min(candidates, key=lambda t: (self._travel("here", t, pose), t))
+    def _destination(self, goal: Fact) -> str | None:
+        locator = self._observed.get(goal.predicate)
+        return None if locator is None else locator.place_of(goal)
 
-    @staticmethod
-    def _delivered_pending(book: str, running: StepStatus | None) -> bool:
-        return (
-            running is not None
-            and running.state is not StepState.WAITING
-            and running.step.behavior == "place"
-            and running.step.args[0] == book
-        )
+    def _park_place(self, obj: str) -> str | None:
+        """Where a held object goes when it cannot go to its destination: where it came from,
+        or the nearest place that can hold it and was not found full."""
+        origin = self._picked_from.get(obj)
+        destination = self._destination(self._tasks[obj]) if obj in self._tasks else None
+        if origin is not None and not self._full[origin] and origin != destination:
+            return origin
+        tiers = self._domain.search_places(obj, None)
+        places = [p for tier in tiers for p in tier if not self._full[p] and p != destination]
+        if not places:
+            return None
+        pairs = [(self._domain.here, p) for p in places]
+        times = self._travel(pairs, self._pose)
+        return min(zip(places, times, strict=True), key=lambda pt: (pt[1], pt[0]))[0]
 
     def _plan(self, reason: str) -> None:
         state = self._state()
@@ -344,25 +392,21 @@ class TaskDecisionAgent(Agent):
         plan_id = f"p{self._plans}"
         pose = self._pose
 
-        def cost(a: str, b: str) -> float:
-            return self._travel(a, b, pose)
+        def travel(pairs: Sequence[tuple[str, str]]) -> Sequence[float]:
+            return self._travel(pairs, pose)
 
-        if self._memo is not None:
-            result, steps = self._memo.plan(
-                self._domain,
-                state,
-                cost,
-                self._planner,
-                timeout_s=self._timeout_s,
-                plan_id=plan_id,
-            )
-        else:
-            result, steps = self._domain.plan(
-                state, cost, self._planner, timeout_s=self._timeout_s, plan_id=plan_id
-            )
+        outcome = self._domain.plan(
+            state,
+            travel,
+            self._planner,
+            timeout_s=self._timeout_s,
+            plan_id=plan_id,
+            memo=self._memo,
+        )
+        result, steps = outcome.result, outcome.steps
         self.planning_times_s.append(result.planning_time_s)
         if result.status is not PlanStatus.SOLVED:
-            for task in list(self._goals):
+            for task in list(self._tasks):
                 self._give_up(task, f"planning failed ({result.status}): {result.message}")
             self._finish()
             return
@@ -372,14 +416,14 @@ class TaskDecisionAgent(Agent):
             f"{reason}; planned by {result.engine}",
         )
         self.publish(topics.PLAN_SEQUENCE, TaskSequence(plan_id, self.now_s(), steps, reason))
-        if not steps and self._holding is None and not set(self._goals) - self._seen_done:
+        if not steps and self._nothing_left():
             self._finish()
 
     def _finish(self) -> None:
         if self._finished:
             return
         self._finished = True
-        seen = sorted(set(self._goals) & self._seen_done)
+        seen = sorted(set(self._tasks) & self._seen_done)
         done = len(self._delivered) + len(seen)
         total = done + len(self._given_up)
         if not self._given_up:
@@ -388,7 +432,7 @@ class TaskDecisionAgent(Agent):
             gave_up = "; ".join(f"{g.task}: {g.reason}" for g in self._given_up.values())
             reason = f"{done} of {total} tasks done; given up: {gave_up}"
         if seen:
-            reason += f" ({', '.join(seen)} seen on its destination, not moved by the robot)"
+            reason += f" ({', '.join(seen)} seen done already, not by the robot)"
         self.publish(
             topics.RUN_FINISHED,
             RunFinished(

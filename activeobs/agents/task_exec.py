@@ -1,4 +1,5 @@
-"""Task execution agents, one per task behavior kind (go to bookshelf, go to table, fetch, place).
+"""Task execution agents, one per task behavior of the domain (for the library: go to bookshelf,
+go to table, fetch, place).
 
 Each watches its step's preconditions against knowledge: when one is missing (or, as the scheme
 says, stale) it asks for an observation decision and waits; when scheduled and satisfied it
@@ -12,18 +13,19 @@ step with its reason, for the task decision agent to replan or give up.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact
+from activeobs.domain.interface import Domain
+from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import (
     FailureKind,
-    FetchGoal,
     NavigateGoal,
-    PlaceGoal,
     SkillGoal,
     SkillResult,
     SkillState,
@@ -43,7 +45,6 @@ from activeobs.runtime.messages import (
 from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
 
-NAVIGATION = frozenset({"goto_shelf", "goto_table"})
 MAX_FAULT_RETRIES = 2  # a transient skill fault is tried this many more times
 MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
 AT_PLACE_M = 0.2  # closer than this to a place's access pose, the robot is at the place
@@ -71,24 +72,28 @@ class TaskExecAgent(Agent):
     def __init__(
         self,
         behavior: str,
+        domain: Domain,
         scheme: ObservationScheme,
         decay: DecayModel,
         *,
+        locators: Mapping[str, Observable],
         threshold: float,
         observes_before: bool,
         places: MapServices | None = None,
     ) -> None:
         super().__init__(f"task_exec.{behavior}")
         self.behavior = behavior
+        self._domain = domain
+        self._navigation = domain.is_navigation(behavior)
         self._scheme = scheme
-        self._view = KnowledgeView(decay)
+        self._view = KnowledgeView(decay, locators)
         self._threshold = threshold
         self._observes_before = observes_before
         self._skills = SkillClient(self)
         self._active: _Active | None = None
         # Where places are, to drive to the step's place first when an observation left the
         # robot elsewhere; without it, the skill's "not at place" failure does the same later.
-        self._places = places if behavior not in NAVIGATION else None
+        self._places = places if not self._navigation else None
         self._robot = PoseWatch(self, feedback=False)
 
     def on_start(self) -> None:
@@ -143,7 +148,7 @@ class TaskExecAgent(Agent):
             # A navigation toward a fact that no longer holds is pointless: stop it, even while
             # an observation has suspended it.
             lost = [f for f in active.step.preconditions if not self._view.believed(f)]
-            if lost and self.behavior in NAVIGATION:
+            if lost and self._navigation:
                 self._skills.control(active.goal_id, "cancel")
                 active.goal_id = None
                 self._active = None
@@ -160,7 +165,8 @@ class TaskExecAgent(Agent):
         for fact in step.preconditions:
             belief = self._view.belief(fact)
             if belief is None:
-                return fact, fact.args[0], False, f"{fact} is not known"
+                obj = self._domain.observables[fact.predicate].object_of(fact)
+                return fact, obj, False, f"{fact} is not known"
             if gate is PreconditionGate.CONFIDENT:
                 conf = self._view.confidence(fact, now)
                 if conf < self._threshold:
@@ -246,13 +252,7 @@ class TaskExecAgent(Agent):
         )
 
     def _goal(self, step: TaskStep) -> SkillGoal:
-        if self.behavior in NAVIGATION:
-            return NavigateGoal(place=step.target_place)
-        if self.behavior == "fetch":
-            return FetchGoal(book=step.args[0], place=step.args[1])
-        if self.behavior == "place":
-            return PlaceGoal(place=step.args[1])
-        raise ValueError(f"no skill for behavior {self.behavior!r}")
+        return self._domain.skill_goal(step)
 
     # --- robot --------------------------------------------------------------------------------
 
@@ -358,29 +358,22 @@ class TaskExecAgent(Agent):
             )
             self.publish(
                 topics.OBSERVATION_NEED,
-                ObservationNeed(step, fact, fact.args[0], False, self.now_s()),
+                ObservationNeed(step, fact, self._object(fact), False, self.now_s()),
             )
 
+    def _object(self, fact: Fact) -> str:
+        return self._domain.observables[fact.predicate].object_of(fact)
+
     def _report_effects(self, step: TaskStep, result: SkillResult) -> None:
-        if self.behavior == "fetch":
-            book, place = step.args[0], step.args[1]
-            update = KnowledgeUpdate(
-                result.t_s,
-                f"fetched {book} from {place}",
-                asserted=(Fact("holding", (book,)),),
-                retracted=(Fact("on", (book, place)),),
-            )
-        elif self.behavior == "place":
-            book, place = step.args[0], step.args[1]
-            update = KnowledgeUpdate(
-                result.t_s,
-                f"placed {book} on {place}",
-                asserted=(Fact("on", (book, place)),),
-                retracted=(Fact("holding", (book,)),),
-            )
-        else:
+        """k' = k ∪ alpha(xi): the step's PDDL effects become knowledge."""
+        added, deleted = self._domain.effects(step)
+        if not added and not deleted:
             return
-        self.publish(topics.KNOWLEDGE_UPDATE, update)
+        reason = f"{step.behavior}({', '.join(step.args)}) done"
+        self.publish(
+            topics.KNOWLEDGE_UPDATE,
+            KnowledgeUpdate(result.t_s, reason, asserted=added, retracted=deleted),
+        )
 
     # --- reporting ----------------------------------------------------------------------------
 

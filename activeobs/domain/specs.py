@@ -2,10 +2,12 @@
 
 A task behavior spec is one PDDL action seen from the robot's side: its parameters,
 preconditions and effects (read from the PDDL), which preconditions the robot can observe, which
-skill runs it, how long it should take and how long it may take. An observation behavior spec
-describes pi_s (search) or pi_o (verify): the predicate it establishes, when it is triggered and
-what it reports. Specs are built by a domain definition (`activeobs.domains`) from its files and
-a scenario; nothing here knows about a particular domain.
+skill runs it with which of its parameters, how long it should take and how long it may take. An
+observation behavior spec describes pi_s (search) or pi_o (verify): the predicates it
+establishes, when it is triggered and what it reports. An observable predicate says which of its
+parameters is the object and which the place: the robot sees an object at one place at a time.
+Specs are built by a domain definition (`activeobs.domains`) from its files and a scenario;
+nothing here knows about a particular domain.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import msgspec
 
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
+
+NAVIGATE = "navigate"  # the skill of the behaviors an observation may suspend
 
 
 class AtomTemplate(msgspec.Struct, frozen=True):
@@ -44,12 +48,40 @@ class Parameter(msgspec.Struct, frozen=True):
     type: str
 
 
+class Observable(msgspec.Struct, frozen=True):
+    """A predicate the robot observes, such as on(?b - book, ?p - furniture): `object_index`
+    and `place_index` say which argument is which. An object is at one place at a time."""
+
+    predicate: str
+    arity: int
+    object_index: int
+    place_index: int
+    object_type: str
+    place_type: str
+
+    def fact(self, obj: str, place: str) -> Fact:
+        args = ["?"] * self.arity
+        args[self.object_index], args[self.place_index] = obj, place
+        return Fact(self.predicate, tuple(args))
+
+    def object_of(self, fact: Fact) -> str:
+        return fact.args[self.object_index]
+
+    def place_of(self, fact: Fact) -> str:
+        return fact.args[self.place_index]
+
+    def key_of(self, fact: Fact) -> str:
+        """What makes the predicate functional: the object."""
+        return self.object_of(fact)
+
+
 class TaskBehaviorSpec(msgspec.Struct, frozen=True):
     """alpha = <mu preconditions, xi effects>, plus what running it on a robot takes.
 
     `nominal_duration_s` is None when the duration is the travel time between the two
-    `travel` parameters. `serves` (navigation behaviors) names the behaviors a trip is made
-    for: the trip relies on the observable preconditions of the next such step at its target.
+    `travel` parameters. `skill_args` binds the skill's arguments to the behavior's
+    parameters (`object` -> `?b`, `place` -> `?p`). `cost_function` names a PDDL function that
+    the planning problem sets to the nominal duration.
     """
 
     name: str
@@ -59,10 +91,15 @@ class TaskBehaviorSpec(msgspec.Struct, frozen=True):
     observable: tuple[str, ...]  # predicates of the preconditions the robot can observe
     skill: str
     target: str  # the parameter naming where the robot must be
+    skill_args: tuple[tuple[str, str], ...] = ()
     travel: tuple[str, str] | None = None
     nominal_duration_s: float | None = None
     max_duration_s: float | None = None
-    serves: tuple[str, ...] = ()
+    cost_function: str | None = None
+
+    @property
+    def is_navigation(self) -> bool:
+        return self.skill == NAVIGATE
 
     def bind(self, args: tuple[str, ...]) -> dict[str, str]:
         if len(args) != len(self.parameters):
@@ -80,6 +117,17 @@ class TaskBehaviorSpec(msgspec.Struct, frozen=True):
             if atom.positive and atom.predicate in self.observable
         )
 
+    def ground_effects(self, args: tuple[str, ...]) -> tuple[tuple[Fact, ...], tuple[Fact, ...]]:
+        """(added, deleted) facts of this behavior with these arguments."""
+        binding = self.bind(args)
+        added = tuple(e.ground(binding) for e in self.effects if e.positive)
+        deleted = tuple(e.ground(binding) for e in self.effects if not e.positive)
+        return added, deleted
+
+    def skill_arguments(self, args: tuple[str, ...]) -> dict[str, str]:
+        binding = self.bind(args)
+        return {skill_arg: binding[param] for skill_arg, param in self.skill_args}
+
     def estimate_s(
         self, args: tuple[str, ...], travel_cost_s: Callable[[str, str], float]
     ) -> float:
@@ -93,10 +141,12 @@ class TaskBehaviorSpec(msgspec.Struct, frozen=True):
 
 
 class ObservationBehaviorSpec(msgspec.Struct, frozen=True):
-    """beta = <rho trigger, sigma target, tau result>, plus the skill and time it takes."""
+    """beta = <rho trigger, sigma target, tau result>, plus the skill and time it takes.
+
+    `targets` are the observable predicates it establishes (sigma)."""
 
     kind: ObservationKind
-    target_predicate: str
+    targets: tuple[str, ...]
     trigger: str
     result: str
     skill: str

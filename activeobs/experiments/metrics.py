@@ -9,6 +9,7 @@ from typing import Any
 
 import msgspec
 
+from activeobs.domain.facts import Fact
 from activeobs.runtime.outcome import Outcome
 
 
@@ -88,14 +89,14 @@ def compute_metrics(
     path_length_m: float,
     end_s: float,
     messages: int,
-    tasks: tuple[tuple[str, str], ...],
+    tasks: tuple[Fact, ...],
     outcome: Outcome,
     reason: str,
     final_places: Mapping[str, str | None] | None = None,
 ) -> RunMetrics:
     """Metrics of a run from its trace alone, whether it finished or not.
 
-    Deliveries are the tasks whose object a place behavior put on its destination. Observation
+    Deliveries are the tasks the robot made true (`task_done` records). Observation
     time is split over the task steps it happened during (or waited for); time observing after
     the last task step goes to a last bucket of its own. Overruns count every behavior that has
     a maximum execution time, observations included, and ran longer.
@@ -141,21 +142,21 @@ def compute_metrics(
     overruns = sum(
         1 for i in intervals if i.max_s is not None and ended(i) - i.start_s > i.max_s + 1e-6
     )
-    wanted = set(tasks)
-    delivered = {
-        t.args[0]
-        for t in tasks_run
-        if t.name == "place"
-        and t.end_s is not None
-        and not t.failed
-        and tuple(t.args[:2]) in wanted
+    done_goals = {
+        r["msg"]["task"]: tuple(r["msg"]["goal"]["args"])
+        for r in records
+        if r["msg"].get("type") == "task_done"
     }
-    destination = dict(tasks)
+    delivered = set(done_goals)
+    # Moved away after it was done: somewhere its goal does not name (held or handed over
+    # at the end is no place at all).
     undone = tuple(
         sorted(
-            b
-            for b in delivered
-            if final_places is not None and final_places.get(b) != destination[b]
+            task
+            for task, args in done_goals.items()
+            if final_places is not None
+            and final_places.get(task) is not None
+            and final_places.get(task) not in args
         )
     )
     if undone:

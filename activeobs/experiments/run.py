@@ -2,11 +2,13 @@
 
 `run_scenario` wires the six agents of the paper's architecture (plus the robot bridge) onto an
 in-process bus, steps virtual time until the tasks are done, and returns the trace and metrics.
+The scenario names its domain and its simulator; nothing here knows either.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
 
@@ -21,7 +23,8 @@ from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
-from activeobs.domains.library import LibraryDomain
+from activeobs.domain.interface import Domain
+from activeobs.domain.specs import Observable
 from activeobs.experiments.metrics import RunMetrics, compute_metrics
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
@@ -39,7 +42,6 @@ from activeobs.schemes.base import Admission, ObservationScheme
 from activeobs.schemes.registry import get_scheme
 from activeobs.sim.registry import make
 
-TASK_BEHAVIORS = ("goto_shelf", "goto_table", "fetch", "place")
 CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
 
@@ -57,7 +59,7 @@ class RunContext:
         *,
         planner_name: str = "fast-downward",
         services: FloorPlanServices | None = None,
-        domain: LibraryDomain | None = None,
+        domain: Domain | None = None,
         planner: TaskPlanner | None = None,
     ) -> None:
         self.scenario = scenario
@@ -78,10 +80,32 @@ class RunContext:
         return self._services
 
     @property
-    def domain(self) -> LibraryDomain:
+    def domain(self) -> Domain:
         if self._domain is None:
-            self._domain = LibraryDomain.from_scenario(self.scenario)
+            from activeobs.domains.registry import make_domain
+
+            self._domain = make_domain(self.scenario)
         return self._domain
+
+    def locators(self) -> Mapping[str, Observable]:
+        """Object -> the observable predicate that locates it."""
+        domain = self.domain
+        found = {o.name: domain.locator_of(o.name) for o in self.scenario.objects}
+        return {name: loc for name, loc in found.items() if loc is not None}
+
+    def decay(self) -> ExponentialDecay:
+        """The scenario's half-lives; the robot's own facts (not observed) never go stale."""
+        knowledge = self.scenario.knowledge
+        half_lives: dict[str, float] = {
+            p: math.inf for p in self.domain_predicates() if p not in self.domain.observables
+        }
+        half_lives.update(knowledge.half_life_s)
+        return ExponentialDecay(half_lives, knowledge.default_half_life_s)
+
+    def domain_predicates(self) -> tuple[str, ...]:
+        from activeobs.domains.registry import load_definition
+
+        return tuple(load_definition(self.scenario.domain).predicates)
 
     @property
     def planner(self) -> TaskPlanner:
@@ -101,24 +125,33 @@ class RunArtifacts:
 
 
 def initial_knowledge(
-    scenario: Scenario, scheme: ObservationScheme, true_places: dict[str, str | None]
+    scenario: Scenario,
+    scheme: ObservationScheme,
+    context: RunContext,
+    true_places: Mapping[str, str | None],
 ) -> KnowledgeBase:
-    decay = ExponentialDecay.from_scenario(scenario.knowledge)
-    kb = KnowledgeBase(decay)
+    """What the robot believes at t = 0: its own facts, and the scenario's prior knowledge (or,
+    for a scheme that reads ground truth, where every object truly is)."""
+    domain = context.domain
+    locators = context.locators()
+    kb = KnowledgeBase(context.decay(), {o.predicate: 1 for o in locators.values()})
+    for fact in domain.initial_robot_facts():
+        kb.tell(fact, t_s=0.0, source=Source.INFERRED, reason="the robot's own state")
     if scheme.reads_ground_truth:
-        for book, place in sorted(true_places.items()):
-            if place is not None:
+        for obj, place in sorted(true_places.items()):
+            if place is not None and obj in locators:
                 kb.tell(
-                    Fact("on", (book, place)),
+                    locators[obj].fact(obj, place),
                     t_s=0.0,
                     source=Source.INFERRED,
                     reason="ground truth (oracle)",
                 )
         return kb
-    for prior in scenario.knowledge.prior:
+    # Oldest first, so that a newer prior fact about the same object wins.
+    for prior in sorted(scenario.knowledge.prior, key=lambda p: -p.age_s):
         kb.tell(
-            Fact("on", (prior.book, prior.place)),
-            t_s=-prior.age_s,
+            Fact.parse(prior.fact),
+            t_s=0.0 - prior.age_s,  # 0.0 - 0.0 is 0.0, where -0.0 would print as "-0.0"
             source=Source.PRIOR,
             confidence=prior.confidence,
             reason="prior knowledge",
@@ -131,6 +164,7 @@ class AgentBuilder:
 
     `knowledge` and `robot` are called only when the knowledge agent or the robot bridge is
     built: they may need the simulator (the oracle's knowledge comes from its ground truth).
+    Which task execution agents there are comes from the domain: one per task behavior.
     """
 
     def __init__(
@@ -147,7 +181,6 @@ class AgentBuilder:
         self._context = context
         self._knowledge = knowledge
         self._robot = robot
-        self._decay = ExponentialDecay.from_scenario(scenario.knowledge)
         factories: dict[str, Callable[[], Agent]] = {
             "robot": robot,
             "knowledge": self._knowledge_agent,
@@ -157,7 +190,10 @@ class AgentBuilder:
         }
         for kind in (ObservationKind.SEARCH, ObservationKind.VERIFY):
             factories[f"observation_exec.{kind}"] = partial(self._observation_exec, kind)
-        for behavior in TASK_BEHAVIORS:
+        from activeobs.domains.registry import load_definition
+
+        # The behavior names come from the domain's files alone: listing agents plans nothing.
+        for behavior in load_definition(scenario.domain).behaviors.task_behaviors:
             factories[f"task_exec.{behavior}"] = partial(self._task_exec, behavior)
         self._factories = factories
 
@@ -174,72 +210,89 @@ class AgentBuilder:
     def build_all(self) -> list[Agent]:
         return [self.build(name) for name in self.names()]
 
+    def _watched(self) -> tuple[str, ...]:
+        domain = self._context.domain
+        goals = [Fact.parse(t) for t in self._scenario.tasks]
+        return tuple(dict.fromkeys(o for g in goals for o in domain.goal_objects(g)))
+
     def _knowledge_agent(self) -> Agent:
         camera = self._scenario.camera
         return KnowledgeAgent(
             self._knowledge(),
             threshold=self._scenario.knowledge.threshold,
-            watched_objects=tuple(dict.fromkeys(t.book for t in self._scenario.tasks)),
+            locators=self._context.locators(),
+            watched_objects=self._watched(),
             sighting_confidence=1.0 - camera.false_positive_rate,
             absence_confidence=1.0 - camera.miss_probability,
         )
 
     def _task_decision(self) -> Agent:
         services = self._context.services
+        domain = self._context.domain
+        here = domain.here
         return TaskDecisionAgent(
-            self._context.domain,
+            domain,
             self._context.planner,
             self._scheme,
-            self._decay,
-            services.place_travel_s,
-            tasks=tuple((t.book, t.to) for t in self._scenario.tasks),
+            self._context.decay(),
+            partial(services.place_travel_s, here_name=here),
+            tasks=tuple(Fact.parse(t) for t in self._scenario.tasks),
+            locators=self._context.locators(),
             start_pose=services.floorplan.start_pose,
             memo=self._context.memo,
         )
 
     def _observation_decision(self) -> Agent:
-        scenario = self._scenario
         return ObservationDecisionAgent(
+            self._context.domain,
             self._scheme,
-            self._decay,
-            threshold=scenario.knowledge.threshold,
-            search_order=scenario.effective_search_order(),
-            search_fallback=scenario.search_fallback(),
+            self._context.decay(),
+            threshold=self._scenario.knowledge.threshold,
+            locators=self._context.locators(),
         )
 
     def _scheduler(self) -> Agent:
         scheduling = self._scenario.scheduling
         return SchedulerAgent(
             self._context.services,
+            navigations=self._context.domain.navigations(),
             safety_margin_s=scheduling.safety_margin_s,
             admission=self._scheme.admission or Admission(scheduling.admission),
         )
 
     def _observation_exec(self, kind: ObservationKind) -> Agent:
-        scenario, scheme = self._scenario, self._scheme
-        limits = {
-            ObservationKind.VERIFY: scenario.limits.verify_s,
-            ObservationKind.SEARCH: scenario.limits.search_s,
-        }
+        scenario, scheme, domain = self._scenario, self._scheme, self._context.domain
+        spec = domain.observation_specs[kind]
         detour_s = scheme.max_detour_s
         return ObservationExecAgent(
             kind,
             scheme,
-            self._decay,
-            self._context.services,
+            self._context.decay(),
+            self._context.services.with_scan_s(spec.nominal_duration_s),
+            observables=domain.observables,
+            locators=self._context.locators(),
+            navigations=domain.navigations(),
             threshold=scenario.knowledge.threshold,
             max_detour_s=scenario.scheduling.max_detour_s if detour_s is None else detour_s,
-            limit_s=limits[kind],
+            limit_s=spec.max_duration_s,
+            scan_s=spec.nominal_duration_s,
         )
 
     def _task_exec(self, behavior: str) -> Agent:
+        domain = self._context.domain
+        spec = domain.task_specs[behavior]
+        # The scheme's precondition gate applies right before a behavior done at its place
+        # that relies on something observable there (the robot stands in front of it).
+        observes_before = not spec.is_navigation and bool(spec.observable)
         return TaskExecAgent(
             behavior,
+            domain,
             self._scheme,
-            self._decay,
+            self._context.decay(),
+            locators=self._context.locators(),
             threshold=self._scenario.knowledge.threshold,
-            observes_before=behavior == "fetch",
-            places=self._context.services,
+            observes_before=observes_before,
+            places=None if spec.is_navigation else self._context.services,
         )
 
 
@@ -267,7 +320,7 @@ def run_scenario(
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
     context = context or RunContext.for_scenario(scenario)
-    sim = make("library", scenario)
+    sim = make(scenario.simulator, scenario)
     sim.reset(seed=run_seed)
 
     clock: VirtualClock | WallClock = (
@@ -280,7 +333,9 @@ def run_scenario(
         scenario,
         chosen,
         context,
-        knowledge=lambda: initial_knowledge(scenario, chosen, sim.ground_truth.book_places()),
+        knowledge=lambda: initial_knowledge(
+            scenario, chosen, context, sim.ground_truth.object_places()
+        ),
         robot=lambda: SkillServer(sim),
     )
     agents = builder.build_all()
@@ -312,10 +367,10 @@ def run_scenario(
         path_length_m=sim.ground_truth.odometry_m(),
         end_s=outcome.end_s,
         messages=outcome.messages,
-        tasks=tuple((t.book, t.to) for t in scenario.tasks),
+        tasks=tuple(Fact.parse(t) for t in scenario.tasks),
         outcome=outcome.outcome,
         reason=outcome.reason,
-        final_places=sim.ground_truth.book_places(),
+        final_places=sim.ground_truth.object_places(),
     )
     trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
     decision = next(a for a in local if isinstance(a, TaskDecisionAgent))

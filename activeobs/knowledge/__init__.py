@@ -8,7 +8,6 @@ from activeobs.knowledge.base import (
     Source,
 )
 from activeobs.knowledge.decay import DecayModel, ExponentialDecay, NoDecay
-from activeobs.knowledge.prior import from_scenario_prior
 
 __all__ = [
     "Belief",
@@ -19,5 +18,4 @@ __all__ = [
     "KnowledgeChange",
     "NoDecay",
     "Source",
-    "from_scenario_prior",
 ]

@@ -2,9 +2,9 @@
 
 A belief is one observation (or prior, or inference) of a fact at a time with an initial
 confidence; its confidence at any later time comes from the decay model, computed when read, so
-nothing is swept periodically. Negative knowledge ("book_2 was not on shelf_2 at t=84") is kept
+nothing is swept periodically. Negative knowledge ("obj_2 was not at place_2 at t=84") is kept
 apart from positive beliefs. Functional predicates have one value per key: telling
-on(book_2, shelf_3) retracts on(book_2, shelf_2).
+at(obj_2, place_3) retracts at(obj_2, place_2).
 
 Every change goes through one journal (`history`), and the state is a pure function of it: the
 base can be rebuilt from `to_records()`, plain JSON-able dicts.
@@ -89,13 +89,13 @@ def _check_time(name: str, t_s: float) -> None:
 class KnowledgeBase:
     """Beliefs with decaying confidence. An instance per robot (or per test), never global.
 
-    `functional` maps a predicate to how many leading arguments form its key: {"on": 1} means a
-    book is in one place at a time.
+    `functional` maps a predicate to how many leading arguments form its key: {"at": 1} means an
+    object is at one place at a time. By default no predicate is functional.
     """
 
     def __init__(self, decay: DecayModel, functional: Mapping[str, int] | None = None) -> None:
         self.decay = decay
-        self._functional = dict({"on": 1} if functional is None else functional)
+        self._functional = dict(functional or {})
         for predicate, arity in self._functional.items():
             if arity < 1:
                 raise ValueError(f"functional key of {predicate} needs >= 1 argument, got {arity}")

@@ -1,6 +1,6 @@
 """How the confidence in an observed fact decays with its age.
 
-Readers move books, so what the robot saw is less and less likely to still hold. A decay model
+Objects are moved and people walk, so what the robot saw is less and less likely to still hold. A decay model
 maps (initial confidence, age) to a confidence, per predicate. It is pluggable: anything with
 these two methods works, as long as confidence stays in [0, 1], never increases with age and
 equals the initial confidence at age 0 (negative ages count as 0).
@@ -11,9 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from typing import Protocol
-
-from activeobs.scenario.schema import Knowledge
-
 
 class DecayModel(Protocol):
     def confidence(self, initial: float, age_s: float, predicate: str) -> float:
@@ -32,36 +29,38 @@ def _check_unit(name: str, value: float) -> None:
 
 
 class ExponentialDecay:
-    """confidence = initial * 2 ** (-age / half_life), with a half-life per predicate."""
+    """confidence = initial * 2 ** (-age / half_life), with a half-life per predicate.
+
+    An infinite half-life is a fact that never goes stale: the robot's own state, which it
+    knows rather than observes.
+    """
 
     def __init__(self, half_life_s: Mapping[str, float], default_half_life_s: float) -> None:
         for predicate, value in {**half_life_s, "(default)": default_half_life_s}.items():
-            if not (math.isfinite(value) and value > 0.0):
+            if not (value > 0.0):  # also rejects NaN; math.inf is "never"
                 raise ValueError(f"half-life of {predicate} must be positive, got {value}")
         self._half_life_s = dict(half_life_s)
         self.default_half_life_s = default_half_life_s
-
-    @classmethod
-    def from_scenario(cls, knowledge: Knowledge) -> ExponentialDecay:
-        return cls(knowledge.half_life_s, knowledge.default_half_life_s)
 
     def half_life_s(self, predicate: str) -> float:
         return self._half_life_s.get(predicate, self.default_half_life_s)
 
     def confidence(self, initial: float, age_s: float, predicate: str) -> float:
         _check_unit("initial", initial)
-        if age_s <= 0.0:
+        half_life_s = self.half_life_s(predicate)
+        if age_s <= 0.0 or half_life_s == math.inf:
             return initial
-        return initial * math.exp2(-age_s / self.half_life_s(predicate))
+        return initial * math.exp2(-age_s / half_life_s)
 
     def age_at_threshold(self, initial: float, threshold: float, predicate: str) -> float | None:
         _check_unit("initial", initial)
         if initial <= threshold:
             # At threshold exactly, any age > 0 is below it: the crossing is now.
             return 0.0 if threshold > 0.0 else None
-        if threshold <= 0.0:
-            return None  # an exponential never reaches 0
-        return self.half_life_s(predicate) * math.log2(initial / threshold)
+        half_life_s = self.half_life_s(predicate)
+        if threshold <= 0.0 or half_life_s == math.inf:
+            return None  # an exponential never reaches 0; a fact that never decays, never
+        return half_life_s * math.log2(initial / threshold)
 
 
 class NoDecay:

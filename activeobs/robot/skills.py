@@ -25,21 +25,31 @@ class NavigateGoal(msgspec.Struct, frozen=True, tag="navigate"):
 
 
 class ScanGoal(msgspec.Struct, frozen=True, tag="scan"):
-    """Turn towards `place` (None: keep the current view) and look for markers."""
+    """Turn towards `place` (None: keep the current view) and look for markers. `nominal_s`:
+    how long the scan should take (a simulator takes it, with its jitter)."""
 
     place: str | None = None
+    nominal_s: float = 0.0
 
 
-class FetchGoal(msgspec.Struct, frozen=True, tag="fetch"):
-    book: str
+class PickGoal(msgspec.Struct, frozen=True, tag="pick"):
+    """Pick `object` up from `place`, where the robot stands."""
+
+    object: str
     place: str
+    nominal_s: float = 0.0
 
 
 class PlaceGoal(msgspec.Struct, frozen=True, tag="place"):
+    """Put the held `object` down on `place`, or hand it to `recipient` there."""
+
     place: str
+    object: str | None = None
+    recipient: str | None = None
+    nominal_s: float = 0.0
 
 
-SkillGoal = NavigateGoal | ScanGoal | FetchGoal | PlaceGoal
+SkillGoal = NavigateGoal | ScanGoal | PickGoal | PlaceGoal
 
 
 class SkillState(StrEnum):
@@ -71,17 +81,17 @@ class FailureKind(StrEnum):
 
 
 class MarkerSighting(msgspec.Struct, frozen=True):
-    """A marker seen by a scan, with the place whose surface it was on."""
+    """A marker seen by a scan: whose it is (an object or a person), and the place it was at."""
 
     marker_id: int
-    book: str
+    object: str
     place: str
 
 
 class ScanReport(msgspec.Struct, frozen=True):
     """Everything one scan saw, and the places it covered completely.
 
-    A covered place with no sighting of a book is evidence that the book is not there.
+    A covered place with no sighting of an object is evidence that the object is not there.
     """
 
     t_s: float
@@ -114,7 +124,7 @@ SkillEvent = SkillFeedback | SkillResult
 
 
 class SkillError(Exception):
-    """A request the backend cannot accept (unknown goal id, suspending a fetch...)."""
+    """A request the backend cannot accept (unknown goal id, suspending a pick...)."""
 
 
 class RobotSkills(Protocol):

@@ -95,6 +95,15 @@ class StepCommand(msgspec.Struct, frozen=True, tag="step_command"):
     reason: str = ""
 
 
+class TaskDone(msgspec.Struct, frozen=True, tag="task_done"):
+    """The robot made a task's goal true (its last step's effects)."""
+
+    task: str
+    goal: Fact
+    step_id: str
+    t_s: float
+
+
 class GivenUp(msgspec.Struct, frozen=True):
     """A task the robot gave up, and why."""
 
@@ -282,6 +291,7 @@ Payload = (
     | StepStatus
     | StepCommand
     | RunFinished
+    | TaskDone
     | RunStalled
     | ObservationNeed
     | ObservationAssignment

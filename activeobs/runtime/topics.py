@@ -11,6 +11,7 @@ KNOWLEDGE_STALE = "knowledge/stale"
 
 PLAN_SEQUENCE = "plan/sequence"
 RUN_FINISHED = "run/finished"
+TASK_DONE = "task/done"
 RUN_STALLED = "run/stalled"
 
 STEP_STATUS = "task/status"

@@ -1,17 +1,26 @@
-"""Checks across the fields of a scenario that already passed the schema.
+"""Checks across the fields of a scenario that already passed the schema, and against its domain.
 
 `check_scenario` collects every problem rather than stopping at the first, so that one run of
 `activeobs validate` lists everything to fix. Each problem carries the field path of the value
-to change; the loader adds the file name and line.
+to change; the loader adds the file name and line. The domain says which place and object types
+exist, which predicates the facts may use and which behaviors durations and limits may name.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
+from activeobs.core.errors import ActiveObsError
+from activeobs.domain.facts import Fact
 from activeobs.scenario.layout_checks import check_layout
 from activeobs.scenario.problems import Loc, Problem, expected_one_of, format_loc
 from activeobs.scenario.schema import SCHEMA_VERSION, Scenario
+
+if TYPE_CHECKING:
+    from activeobs.domains.definition import DomainDefinition
+
+RESERVED_PREFIX = "unknown-of-"  # the planner's stand-ins for unlocated objects
 
 
 def check_scenario(scenario: Scenario) -> list[Problem]:
@@ -19,23 +28,25 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
     if scenario.schema_version != SCHEMA_VERSION:
         # Under another version the rest of the file may mean something else: stop here.
         return [version_problem(scenario.schema_version)]
+    from activeobs.domains.registry import load_definition
+
+    try:
+        domain = load_definition(scenario.domain)
+    except ActiveObsError as exc:
+        return [Problem(("domain",), str(exc).replace("\n", " "))]
     return [
         *_check_unique_names(scenario),
-        *_check_books(scenario),
-        *_check_prior(scenario),
-        *_check_readers(scenario),
-        *_check_tasks(scenario),
-        *_check_search_order(scenario),
-        *_check_capacity(scenario),
-        *_check_timing(scenario),
+        *_Checker(scenario, domain).problems(),
         *check_layout(scenario),
     ]
 
 
 def version_problem(version: object) -> Problem:
+    hint = " (version 1 is the library-only format: `activeobs migrate FILE` converts it)"
     return Problem(
         ("schema_version",),
-        f"unsupported schema version {version!r}; this activeobs reads version {SCHEMA_VERSION}",
+        f"unsupported schema version {version!r}; this activeobs reads version {SCHEMA_VERSION}"
+        + (hint if version == 1 else ""),
     )
 
 
@@ -54,208 +65,397 @@ def _duplicates(values: Sequence[object], loc_of: Iterable[Loc], *, what: str) -
 
 
 def _check_unique_names(scenario: Scenario) -> list[Problem]:
-    furniture = scenario.world.furniture
-    books = scenario.books
+    places = scenario.world.places
+    objects = scenario.objects
     problems = _duplicates(
-        [f.name for f in furniture],
-        [("world", "furniture", i, "name") for i in range(len(furniture))],
-        what="furniture name",
+        [p.name for p in places],
+        [("world", "places", i, "name") for i in range(len(places))],
+        what="place name",
     )
     problems += _duplicates(
-        [b.name for b in books],
-        [("books", i, "name") for i in range(len(books))],
-        what="book name",
+        [o.name for o in objects],
+        [("objects", i, "name") for i in range(len(objects))],
+        what="object name",
     )
     problems += _duplicates(
-        [b.marker_id for b in books],
-        [("books", i, "marker_id") for i in range(len(books))],
+        [o.marker_id for o in objects],
+        [("objects", i, "marker_id") for i in range(len(objects))],
         what="marker id",
     )
-    places = {f.name for f in furniture}
-    for index, book in enumerate(books):
-        if book.name in places:
+    place_names = {p.name for p in places}
+    for index, obj in enumerate(objects):
+        if obj.name in place_names:
             problems.append(
                 Problem(
-                    ("books", index, "name"),
-                    f"book name {book.name!r} is also a furniture name; expected distinct names",
+                    ("objects", index, "name"),
+                    f"object name {obj.name!r} is also a place name; expected distinct names",
                 )
             )
+    for loc, name in [
+        *((("world", "places", i, "name"), p.name) for i, p in enumerate(places)),
+        *((("objects", i, "name"), o.name) for i, o in enumerate(objects)),
+    ]:
+        if name.startswith(RESERVED_PREFIX):
+            problems.append(Problem(loc, f"names starting {RESERVED_PREFIX!r} are reserved"))
     return problems
 
 
-def _places(scenario: Scenario) -> list[str]:
-    return [f.name for f in scenario.world.furniture]
+class _Checker:
+    """The checks that need the domain."""
 
+    def __init__(self, scenario: Scenario, domain: DomainDefinition) -> None:
+        self.s = scenario
+        self.d = domain
+        self.places = {p.name: p for p in scenario.world.places}
+        self.objects = {o.name: o for o in scenario.objects}
+        self.constants = {o.name for o in domain.template.all_objects}
 
-def _books(scenario: Scenario) -> list[str]:
-    return [b.name for b in scenario.books]
+    def problems(self) -> list[Problem]:
+        return [
+            *self._types(),
+            *self._objects(),
+            *self._prior(),
+            *self._half_lives(),
+            *self._movers(),
+            *self._tasks(),
+            *self._search_order(),
+            *self._behaviors(),
+            *self._capacity(),
+        ]
 
+    # -- names and types ------------------------------------------------------------------------
 
-def _place_problem(scenario: Scenario, loc: Loc, place: str) -> list[Problem]:
-    places = _places(scenario)
-    if place in places:
-        return []
-    return [Problem(loc, expected_one_of(place, places, what="place"))]
+    def _place_problem(self, loc: Loc, name: str) -> list[Problem]:
+        if name in self.places:
+            return []
+        return [Problem(loc, expected_one_of(name, self.places, what="place"))]
 
+    def _object_problem(self, loc: Loc, name: str) -> list[Problem]:
+        if name in self.objects:
+            return []
+        return [Problem(loc, expected_one_of(name, self.objects, what="object"))]
 
-def _book_problem(scenario: Scenario, loc: Loc, book: str) -> list[Problem]:
-    books = _books(scenario)
-    if book in books:
-        return []
-    return [Problem(loc, expected_one_of(book, books, what="book"))]
-
-
-def _check_books(scenario: Scenario) -> list[Problem]:
-    problems: list[Problem] = []
-    for index, book in enumerate(scenario.books):
-        problems += _place_problem(scenario, ("books", index, "place"), book.place)
-    return problems
-
-
-def _check_prior(scenario: Scenario) -> list[Problem]:
-    problems: list[Problem] = []
-    first_fact: dict[str, int] = {}
-    for index, fact in enumerate(scenario.knowledge.prior):
-        loc = ("knowledge", "prior", index)
-        problems += _book_problem(scenario, (*loc, "book"), fact.book)
-        problems += _place_problem(scenario, (*loc, "place"), fact.place)
-        if fact.book in first_fact:
-            problems.append(
-                Problem(
-                    (*loc, "book"),
-                    f"{fact.book} already has a prior fact (knowledge.prior"
-                    f"[{first_fact[fact.book]}]); expected at most one, a book is in one place",
+    def _types(self) -> list[Problem]:
+        types = self.d.type_parents
+        problems: list[Problem] = []
+        for index, place in enumerate(self.s.world.places):
+            if place.type not in types:
+                problems.append(
+                    Problem(
+                        ("world", "places", index, "type"),
+                        expected_one_of(place.type, types, what=f"type of the {self.d.name} domain"),
+                    )
                 )
-            )
-        else:
-            first_fact[fact.book] = index
-    return problems
-
-
-def _check_readers(scenario: Scenario) -> list[Problem]:
-    problems: list[Problem] = []
-    for index, event in enumerate(scenario.readers.events):
-        loc = ("readers", "events", index)
-        problems += _book_problem(scenario, (*loc, "book"), event.book)
-        problems += _place_problem(scenario, (*loc, "from"), event.from_place)
-        problems += _place_problem(scenario, (*loc, "to"), event.to_place)
-        if event.from_place == event.to_place:
-            problems.append(
-                Problem(
-                    (*loc, "to"),
-                    f"expected a place other than 'from', got {event.to_place!r} for both",
+        for name in self.s.world.place_types:
+            if name not in types:
+                problems.append(
+                    Problem(
+                        ("world", "place_types", name),
+                        expected_one_of(name, types, what=f"type of the {self.d.name} domain"),
+                    )
                 )
-            )
-    for index, place in enumerate(scenario.readers.stochastic.places):
-        problems += _place_problem(scenario, ("readers", "stochastic", "places", index), place)
-    return problems
+        return problems
 
+    def _locator(self, obj: str) -> str | None:
+        """The observable predicate that locates an object, by its type."""
+        type_name = self.objects[obj].type
+        for name, observable in self.d.observables.items():
+            if self.d.is_a(type_name, observable.object_type):
+                return name
+        return None
 
-def _check_tasks(scenario: Scenario) -> list[Problem]:
-    problems: list[Problem] = []
-    tables = scenario.tables()
-    first_task: dict[str, int] = {}
-    for index, task in enumerate(scenario.tasks):
-        loc = ("tasks", index)
-        problems += _book_problem(scenario, (*loc, "book"), task.book)
-        if task.book in first_task:
-            problems.append(
-                Problem(
-                    (*loc, "book"),
-                    f"{task.book} already has a task (tasks[{first_task[task.book]}]); "
-                    "expected one task per book",
+    def _can_hold(self, place: str, obj: str) -> bool:
+        locator = self._locator(obj)
+        if locator is None or place not in self.places:
+            return False
+        return self.d.is_a(self.places[place].type, self.d.observables[locator].place_type)
+
+    def _objects(self) -> list[Problem]:
+        problems: list[Problem] = []
+        types = self.d.type_parents
+        for index, obj in enumerate(self.s.objects):
+            loc = ("objects", index)
+            if obj.type not in types:
+                problems.append(
+                    Problem(
+                        (*loc, "type"),
+                        expected_one_of(obj.type, types, what=f"type of the {self.d.name} domain"),
+                    )
                 )
-            )
-        else:
-            first_task[task.book] = index
-        if task.to not in _places(scenario):
-            problems += _place_problem(scenario, (*loc, "to"), task.to)
-        elif task.to not in tables:
-            problems.append(
-                Problem(
-                    (*loc, "to"),
-                    f"{task.to} is a shelf; expected a table as a delivery destination "
-                    f"(one of: {', '.join(tables)})",
+                continue
+            if self._locator(obj.name) is None:
+                observed = ", ".join(
+                    f"{n} ({o.object_type})" for n, o in self.d.observables.items()
                 )
-            )
-    return problems
+                problems.append(
+                    Problem(
+                        (*loc, "type"),
+                        f"no observable predicate locates a {obj.type}; expected a type one of "
+                        f"these is about: {observed}",
+                    )
+                )
+                continue
+            problems += self._place_problem((*loc, "at"), obj.at)
+            if obj.at in self.places and not self._can_hold(obj.at, obj.name):
+                problems.append(
+                    Problem(
+                        (*loc, "at"),
+                        f"a {obj.type} cannot be at {obj.at} (a {self.places[obj.at].type}) in "
+                        f"the {self.d.name} domain",
+                    )
+                )
+        return problems
 
+    # -- facts ----------------------------------------------------------------------------------
 
-def _check_search_order(scenario: Scenario) -> list[Problem]:
-    problems: list[Problem] = []
-    first_at: dict[str, int] = {}
-    for index, place in enumerate(scenario.search_order):
-        loc = ("search_order", index)
-        problems += _place_problem(scenario, loc, place)
-        if place in first_at:
-            problems.append(
+    def _fact(self, loc: Loc, text: str, *, observable_only: bool) -> tuple[Fact | None, list[Problem]]:
+        """The fact `text` names, or the problems with it."""
+        try:
+            fact = Fact.parse(text)
+        except ValueError as exc:
+            return None, [Problem(loc, str(exc))]
+        params = self.d.predicates.get(fact.predicate)
+        if params is None:
+            return None, [
+                Problem(loc, expected_one_of(fact.predicate, self.d.predicates, what="predicate"))
+            ]
+        if observable_only and fact.predicate not in self.d.observables:
+            return None, [
                 Problem(
                     loc,
-                    f"{place} appears twice (first at search_order[{first_at[place]}]); "
-                    "expected each place once",
+                    f"{fact.predicate} is not observable in the {self.d.name} domain; expected "
+                    f"one of: {', '.join(self.d.observables)}",
                 )
-            )
-        else:
-            first_at[place] = index
-    return problems
-
-
-def _check_timing(scenario: Scenario) -> list[Problem]:
-    """A nominal duration above its behavior's limit would make every such behavior overrun."""
-    durations = scenario.durations
-    limits = scenario.limits
-    pairs = (
-        ("fetch_s", durations.fetch_s, "fetch_s", limits.fetch_s, "a fetch"),
-        ("place_s", durations.place_s, "place_s", limits.place_s, "a place"),
-        ("scan_s", durations.scan_s, "verify_s", limits.verify_s, "the scan of a verify"),
-    )
-    problems: list[Problem] = []
-    for duration_key, duration_s, limit_key, limit_s, what in pairs:
-        if limit_s is not None and duration_s > limit_s:
-            problems.append(
+            ]
+        if len(fact.args) != len(params):
+            return None, [
                 Problem(
-                    ("durations", duration_key),
-                    f"{what} takes {duration_s:g} s; expected at most limits.{limit_key} = "
-                    f"{limit_s:g} s, or every one would overrun its maximum execution time",
+                    loc,
+                    f"{fact.predicate} takes {len(params)} argument(s) "
+                    f"({', '.join(f'{p.name} - {p.type}' for p in params)}), got {len(fact.args)}",
                 )
-            )
-    return problems
+            ]
+        problems: list[Problem] = []
+        for arg, param in zip(fact.args, params, strict=True):
+            type_name = self._type_of(arg)
+            if type_name is None:
+                known = [*self.objects, *self.places, *sorted(self.constants)]
+                problems.append(Problem(loc, expected_one_of(arg, known, what="name")))
+            elif not self.d.is_a(type_name, param.type):
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{arg} is a {type_name}; {fact.predicate} expects a {param.type} for "
+                        f"{param.name}",
+                    )
+                )
+        return (None if problems else fact), problems
 
+    def _type_of(self, name: str) -> str | None:
+        if name in self.objects:
+            return self.objects[name].type
+        if name in self.places:
+            return self.places[name].type
+        for obj in self.d.template.all_objects:
+            if obj.name == name:
+                return str(obj.type.name)  # type: ignore[attr-defined]
+        return None
 
-def _check_capacity(scenario: Scenario) -> list[Problem]:
-    """No place starts overfull, and every destination has room for what is delivered to it."""
-    capacity = {f.name: f.capacity for f in scenario.world.furniture}
-    problems: list[Problem] = []
-    lying: dict[str, list[str]] = {}
-    for index, book in enumerate(scenario.books):
-        if book.place not in capacity:
-            continue  # reported as an unknown place
-        here = lying.setdefault(book.place, [])
-        here.append(book.name)
-        if len(here) == capacity[book.place] + 1:
-            problems.append(
-                Problem(
-                    ("books", index, "place"),
-                    f"{book.place} has {capacity[book.place]} slot(s) and {book.name} would be "
-                    f"book {len(here)} on it; expected at most {capacity[book.place]} books there "
-                    "(or more `slots`)",
+    def _prior(self) -> list[Problem]:
+        problems: list[Problem] = []
+        first: dict[str, int] = {}
+        for index, prior in enumerate(self.s.knowledge.prior):
+            loc = ("knowledge", "prior", index, "fact")
+            fact, found = self._fact(loc, prior.fact, observable_only=True)
+            problems += found
+            if fact is None:
+                continue
+            obj = self.d.observables[fact.predicate].object_of(fact)
+            if obj in first:
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{obj} already has a prior fact (knowledge.prior[{first[obj]}]); "
+                        "expected at most one: an object is at one place at a time",
+                    )
                 )
+            else:
+                first[obj] = index
+        return problems
+
+    def _half_lives(self) -> list[Problem]:
+        return [
+            Problem(
+                ("knowledge", "half_life_s", name),
+                expected_one_of(name, self.d.observables, what="observable predicate"),
             )
-    moved = {task.book for task in scenario.tasks}
-    incoming: dict[str, int] = {}
-    for index, task in enumerate(scenario.tasks):
-        if task.to not in capacity:
-            continue
-        incoming[task.to] = incoming.get(task.to, 0) + 1
-        staying = [b for b in lying.get(task.to, []) if b not in moved]
-        if incoming[task.to] + len(staying) == capacity[task.to] + 1:
-            already = f" besides {len(staying)} book(s) already there" if staying else ""
-            problems.append(
-                Problem(
-                    ("tasks", index, "to"),
-                    f"{task.to} has {capacity[task.to]} slot(s): {incoming[task.to]} deliveries"
-                    f"{already} do not fit; expected at most {capacity[task.to] - len(staying)} "
-                    "deliveries there (or more `slots`)",
+            for name in self.s.knowledge.half_life_s
+            if name not in self.d.observables
+        ]
+
+    def _movers(self) -> list[Problem]:
+        problems: list[Problem] = []
+        for index, event in enumerate(self.s.movers.events):
+            loc = ("movers", "events", index)
+            problems += self._object_problem((*loc, "object"), event.object)
+            problems += self._place_problem((*loc, "from"), event.from_place)
+            problems += self._place_problem((*loc, "to"), event.to_place)
+            if event.from_place == event.to_place:
+                problems.append(
+                    Problem(
+                        (*loc, "to"),
+                        f"expected a place other than 'from', got {event.to_place!r} for both",
+                    )
                 )
-            )
-    return problems
+            elif (
+                event.object in self.objects
+                and event.to_place in self.places
+                and not self._can_hold(event.to_place, event.object)
+            ):
+                problems.append(
+                    Problem((*loc, "to"), f"{event.object} cannot be at {event.to_place}")
+                )
+        stochastic = self.s.movers.stochastic
+        for index, name in enumerate(stochastic.objects):
+            problems += self._object_problem(("movers", "stochastic", "objects", index), name)
+        for index, place in enumerate(stochastic.places):
+            problems += self._place_problem(("movers", "stochastic", "places", index), place)
+        return problems
+
+    def _tasks(self) -> list[Problem]:
+        problems: list[Problem] = []
+        first: dict[str, int] = {}
+        for index, text in enumerate(self.s.tasks):
+            loc = ("tasks", index)
+            fact, found = self._fact(loc, text, observable_only=False)
+            problems += found
+            if fact is None:
+                continue
+            objects = [a for a in fact.args if a in self.objects]
+            if not objects:
+                problems.append(
+                    Problem(loc, f"{text} is about no object; expected a goal about an object")
+                )
+                continue
+            if objects[0] in first:
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{objects[0]} already has a task (tasks[{first[objects[0]]}]); "
+                        "expected one task per object",
+                    )
+                )
+            else:
+                first[objects[0]] = index
+        return problems
+
+    def _search_order(self) -> list[Problem]:
+        problems: list[Problem] = []
+        first_at: dict[str, int] = {}
+        for index, place in enumerate(self.s.search_order):
+            loc = ("search_order", index)
+            problems += self._place_problem(loc, place)
+            if place in first_at:
+                problems.append(
+                    Problem(
+                        loc,
+                        f"{place} appears twice (first at search_order[{first_at[place]}]); "
+                        "expected each place once",
+                    )
+                )
+            else:
+                first_at[place] = index
+        return problems
+
+    # -- behaviors ------------------------------------------------------------------------------
+
+    def _behaviors(self) -> list[Problem]:
+        names = self.d.behavior_names()
+        travel = set(self.d.travel_behaviors())
+        problems: list[Problem] = []
+        for key in ("durations_s", "limits_s"):
+            for name in getattr(self.s, key):
+                if name not in names:
+                    problems.append(
+                        Problem(
+                            (key, name),
+                            expected_one_of(name, names, what=f"behavior of the {self.d.name} domain"),
+                        )
+                    )
+                elif key == "durations_s" and name in travel:
+                    problems.append(
+                        Problem(
+                            (key, name),
+                            f"{name} takes the travel time of its trip; expected no duration",
+                        )
+                    )
+        # A nominal duration above its behavior's limit would make every such behavior overrun.
+        tasks = self.d.task_specs(self.s.durations_s, self.s.limits_s)
+        durations = {n: s.nominal_duration_s for n, s in tasks.items()}
+        limits = {n: s.max_duration_s for n, s in tasks.items()}
+        for kind, spec in self.d.observation_specs(self.s.durations_s, self.s.limits_s).items():
+            durations[str(kind)] = spec.nominal_duration_s
+            limits[str(kind)] = spec.max_duration_s
+        for name, duration_s in durations.items():
+            limit_s = limits[name]
+            if duration_s is not None and limit_s is not None and duration_s > limit_s:
+                where = ("durations_s", name) if name in self.s.durations_s else ("limits_s", name)
+                problems.append(
+                    Problem(
+                        where,
+                        f"{name} takes {duration_s:g} s; expected at most its limit {limit_s:g} s, "
+                        "or every one would overrun its maximum execution time",
+                    )
+                )
+        return problems
+
+    # -- capacity -------------------------------------------------------------------------------
+
+    def _capacity(self) -> list[Problem]:
+        """No place starts overfull, and every destination has room for what goes there."""
+        world = self.s.world
+        capacity = {p.name: world.slots_of(p) for p in world.places}
+        problems: list[Problem] = []
+        lying: dict[str, list[str]] = {}
+        for index, obj in enumerate(self.s.objects):
+            if obj.at not in capacity:
+                continue
+            here = lying.setdefault(obj.at, [])
+            here.append(obj.name)
+            if len(here) == capacity[obj.at] + 1:
+                problems.append(
+                    Problem(
+                        ("objects", index, "at"),
+                        f"{obj.at} has {capacity[obj.at]} slot(s) and {obj.name} would be "
+                        f"object {len(here)} there; expected at most {capacity[obj.at]} "
+                        "(or more `slots`)",
+                    )
+                )
+        destination: dict[int, tuple[str, str]] = {}
+        for index, text in enumerate(self.s.tasks):
+            try:
+                fact = Fact.parse(text)
+            except ValueError:
+                continue
+            observable = self.d.observables.get(fact.predicate)
+            if observable is None or len(fact.args) != observable.arity:
+                continue
+            destination[index] = (observable.object_of(fact), observable.place_of(fact))
+        moved = {obj for obj, _ in destination.values()}
+        incoming: dict[str, int] = {}
+        for index, (_, place) in destination.items():
+            if place not in capacity:
+                continue
+            incoming[place] = incoming.get(place, 0) + 1
+            staying = [o for o in lying.get(place, []) if o not in moved]
+            if incoming[place] + len(staying) == capacity[place] + 1:
+                already = f" besides {len(staying)} object(s) already there" if staying else ""
+                problems.append(
+                    Problem(
+                        ("tasks", index),
+                        f"{place} has {capacity[place]} slot(s): {incoming[place]} deliveries"
+                        f"{already} do not fit; expected at most {capacity[place] - len(staying)} "
+                        "deliveries there (or more `slots`)",
+                    )
+                )
+        return problems

@@ -1,9 +1,9 @@
-"""Geometric checks of a scenario's world: furniture, walls, the start pose, access poses.
+"""Geometric checks of a scenario's world: places, walls, the start pose, access poses.
 
 All shapes are shapely polygons in the map frame (metres, origin at the south-west corner).
 Touching is allowed; overlapping by more than `AREA_TOL_M2` is not.
 
-The access pose of a furniture is where the robot stands to fetch or place: in front of the
+The access pose of a place is where the robot stands to pick or place: in front of the
 centre of its accessible side, at half its depth + `standoff_m` + `radius_m` from its centre
 (the same definition as `activeobs.world.floorplan`, which needs the scenario to be valid first).
 """
@@ -16,7 +16,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
 from activeobs.scenario.problems import Problem
-from activeobs.scenario.schema import Furniture, Robot, Scenario, Side, Wall
+from activeobs.scenario.schema import Place, Robot, Scenario, Side, Wall
 
 AREA_TOL_M2 = 1e-9
 DIST_TOL_M = 1e-9
@@ -29,7 +29,7 @@ _NORMALS: dict[Side, tuple[float, float]] = {
 }
 
 
-def furniture_polygon(item: Furniture) -> Polygon:
+def place_polygon(item: Place) -> Polygon:
     cx, cy = item.center
     sx, sy = item.size_m
     return box(cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
@@ -41,7 +41,7 @@ def wall_polygon(wall: Wall) -> Polygon:
     return line.buffer(wall.thickness_m / 2.0, cap_style="flat")
 
 
-def access_point(item: Furniture, robot: Robot) -> tuple[float, float]:
+def access_point(item: Place, robot: Robot) -> tuple[float, float]:
     nx, ny = _NORMALS[item.face]
     half_depth = item.size_m[0] / 2.0 if nx else item.size_m[1] / 2.0
     reach = half_depth + robot.standoff_m + robot.radius_m
@@ -68,7 +68,7 @@ def check_layout(scenario: Scenario) -> list[Problem]:
         if polygon.difference(room).area > AREA_TOL_M2:
             problems.append(Problem(loc, f"wall is not inside the room ({_room_extent(room)})"))
         walls.append(_Obstacle(f"world.walls[{index}]", polygon))
-    problems += _check_furniture(scenario, room, walls)
+    problems += _check_places(scenario, room, walls)
     start_problems = _check_start(scenario, room, walls)
     problems += start_problems
     problems += _check_access(scenario, room, walls, check_reach=not start_problems)
@@ -96,13 +96,13 @@ def _check_door(scenario: Scenario) -> list[Problem]:
     ]
 
 
-def _check_furniture(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) -> list[Problem]:
+def _check_places(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) -> list[Problem]:
     problems: list[Problem] = []
-    items = scenario.world.furniture
-    polygons = [furniture_polygon(item) for item in items]
+    items = scenario.world.places
+    polygons = [place_polygon(item) for item in items]
     tree = shapely.STRtree(polygons)
     for index, (item, polygon) in enumerate(zip(items, polygons, strict=True)):
-        loc = ("world", "furniture", index, "center")
+        loc = ("world", "places", index, "center")
         if polygon.difference(room).area > AREA_TOL_M2:
             x0, y0, x1, y1 = polygon.bounds
             problems.append(
@@ -122,8 +122,8 @@ def _check_furniture(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) 
                     Problem(
                         loc,
                         f"{item.name} overlaps {items[other].name} "
-                        f"(world.furniture[{other}]) by {area_m2:.3g} m²; "
-                        "expected furniture not to overlap",
+                        f"(world.places[{other}]) by {area_m2:.3g} m²; "
+                        "expected places not to overlap",
                     )
                 )
         for wall in walls:
@@ -133,15 +133,15 @@ def _check_furniture(scenario: Scenario, room: Polygon, walls: list[_Obstacle]) 
                     Problem(
                         loc,
                         f"{item.name} overlaps {wall.label} by {area_m2:.3g} m²; "
-                        "expected furniture clear of walls",
+                        "expected places clear of walls",
                     )
                 )
     return problems
 
 
 def _obstacles(scenario: Scenario, walls: list[_Obstacle]) -> list[_Obstacle]:
-    furniture = [_Obstacle(f.name, furniture_polygon(f)) for f in scenario.world.furniture]
-    return furniture + walls
+    places = [_Obstacle(f.name, place_polygon(f)) for f in scenario.world.places]
+    return places + walls
 
 
 def _clearance_problems(
@@ -191,8 +191,8 @@ def _check_access(
     obstacles = _obstacles(scenario, walls)
     free = _start_component(scenario, room, obstacles) if check_reach else None
     problems: list[Problem] = []
-    for index, item in enumerate(scenario.world.furniture):
-        loc = ("world", "furniture", index, "face")
+    for index, item in enumerate(scenario.world.places):
+        loc = ("world", "places", index, "face")
         xy = access_point(item, robot)
         others = [o for o in obstacles if o.label != item.name]
         what = f"{item.name} faces {item.face.value}, but its access pose"

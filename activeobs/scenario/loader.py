@@ -66,11 +66,12 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(source, [f"{source}: not UTF-8 text ({exc.reason})"]) from None
     except OSError as exc:
         raise ScenarioError(source, [f"{source}: cannot read: {exc.strerror}"]) from None
-    return parse_scenario(text, source)
+    return parse_scenario(text, source, base_dir=file.parent)
 
 
-def parse_scenario(text: str, source: str = "<string>") -> Scenario:
-    """Validate and check scenario YAML text; `source` names it in messages."""
+def parse_scenario(text: str, source: str = "<string>", *, base_dir: Path | None = None) -> Scenario:
+    """Validate and check scenario YAML text; `source` names it in messages. A domain given as
+    a relative folder is found from `base_dir` (the scenario file's folder)."""
     document = read_yaml(text, source)
     data = document.data
     if data is None:
@@ -89,9 +90,23 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     except ValidationError as exc:
         problems = translate_errors(exc.errors(include_url=False), Scenario)
         raise ScenarioError(source, _render_all(document, problems)) from None
+    scenario = _resolve_domain(scenario, base_dir)
     problems = check_scenario(scenario)
     if problems:
         raise ScenarioError(source, _render_all(document, problems))
+    return scenario
+
+
+def _resolve_domain(scenario: Scenario, base_dir: Path | None) -> Scenario:
+    """A domain folder named relative to the scenario file, made absolute: the scenario then
+    means the same wherever it is read from (an experiment folder keeps a copy)."""
+    from activeobs.domains.registry import domain_names
+
+    if scenario.domain in domain_names() or base_dir is None:
+        return scenario
+    folder = Path(scenario.domain)
+    if not folder.is_absolute() and (base_dir / folder).is_dir():
+        return scenario.model_copy(update={"domain": str((base_dir / folder).resolve())})
     return scenario
 
 

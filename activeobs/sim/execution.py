@@ -42,5 +42,5 @@ class GoalRecord:
     distance_m: float = 0.0  # this goal's own motion, committed
     run: Run | None = None
     target: Pose2D | None = None  # navigation only
-    book_found: bool = False  # fetch only: the book was there when the fetch began
+    object_found: bool = False  # pick only: the object was there when the pick began
     abort_at_s: float | None = None  # navigation only: an injected fault stops it here

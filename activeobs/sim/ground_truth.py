@@ -3,20 +3,24 @@
 from __future__ import annotations
 
 from activeobs.sim.body import RobotBody, TrajectorySample
-from activeobs.sim.books import BookLedger
+from activeobs.sim.objects import ObjectLedger
 from activeobs.world.pose import Pose2D
 
 
 class GroundTruth:
     """A live, read-only view of one run (until the simulator's next reset)."""
 
-    def __init__(self, ledger: BookLedger, body: RobotBody) -> None:
+    def __init__(self, ledger: ObjectLedger, body: RobotBody) -> None:
         self._ledger = ledger
         self._body = body
 
-    def book_places(self) -> dict[str, str | None]:
-        """Book -> place, None for the book the robot holds."""
+    def object_places(self) -> dict[str, str | None]:
+        """Object -> place; None for what the robot holds or has handed over."""
         return self._ledger.snapshot()
+
+    def handed_to(self, obj: str) -> str | None:
+        """The person `obj` was handed to, if it was."""
+        return self._ledger.handed_to(obj)
 
     def holding(self) -> str | None:
         return self._ledger.holding

@@ -1,4 +1,4 @@
-"""Simulators by name, so a scenario or the CLI can choose one ("library" is built in)."""
+"""Simulators by name, so a scenario can choose one ("world" is built in)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 from activeobs.scenario.schema import Scenario
 from activeobs.sim.backend import SimBackend
-from activeobs.sim.library_sim import LibrarySim
+from activeobs.sim.world_sim import WorldSim
 
 SimFactory = Callable[[Scenario], SimBackend]
 
@@ -35,7 +35,7 @@ class SimRegistry:
 
 
 DEFAULT_REGISTRY = SimRegistry()
-DEFAULT_REGISTRY.register("library", LibrarySim)
+DEFAULT_REGISTRY.register("world", WorldSim)
 
 
 def register(name: str, factory: SimFactory, *, replace: bool = False) -> None:

@@ -2,7 +2,7 @@
 
 Draws, per scan and in this order: one uniform per true sighting (only if the miss probability is
 positive), then one per covered place (only if the false-positive rate is positive), plus one for
-the spurious book when a false positive occurs.
+the spurious object when a false positive occurs.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from activeobs.robot.skills import MarkerSighting, ScanReport
-from activeobs.sim.books import BookLedger
+from activeobs.sim.objects import ObjectLedger
 from activeobs.sim.streams import pick
 from activeobs.world.floorplan import FloorPlan
 from activeobs.world.pose import Pose2D
@@ -51,19 +51,19 @@ class MarkerSensor:
             if self._camera.covers(pose, place, self._floorplan)
         )
 
-    def true_sightings(self, pose: Pose2D, ledger: BookLedger) -> list[MarkerSighting]:
+    def true_sightings(self, pose: Pose2D, ledger: ObjectLedger) -> list[MarkerSighting]:
         found = []
-        for book in ledger.book_names:
-            place_name = ledger.place_of(book)
-            slot_xy = ledger.slot_xy(book)
+        for obj in ledger.names:
+            place_name = ledger.place_of(obj)
+            slot_xy = ledger.slot_xy(obj)
             if place_name is None or slot_xy is None:
-                continue  # in the gripper
+                continue  # in the gripper, or handed over
             place = self._floorplan.place(place_name)
             if self._camera.sees_point(pose, slot_xy, place, self._floorplan):
-                found.append(MarkerSighting(ledger.marker_ids[book], book, place_name))
+                found.append(MarkerSighting(ledger.marker_ids[obj], obj, place_name))
         return found
 
-    def scan(self, pose: Pose2D, t_s: float, ledger: BookLedger) -> ScanOutcome:
+    def scan(self, pose: Pose2D, t_s: float, ledger: ObjectLedger) -> ScanOutcome:
         seen: list[MarkerSighting] = []
         missed: list[MarkerSighting] = []
         for sighting in self.true_sightings(pose, ledger):
@@ -78,10 +78,10 @@ class MarkerSensor:
                 break
             if self._rng.random() >= self._false_positive_rate:
                 continue
-            absent = [b for b in ledger.book_names if ledger.place_of(b) != place]
+            absent = [o for o in ledger.names if ledger.place_of(o) != place]
             if absent:
-                book = pick(absent, float(self._rng.random()))
-                spurious.append(MarkerSighting(ledger.marker_ids[book], book, place))
+                obj = pick(absent, float(self._rng.random()))
+                spurious.append(MarkerSighting(ledger.marker_ids[obj], obj, place))
         sightings = sorted(seen + spurious, key=lambda s: (self._place_order[s.place], s.marker_id))
         report = ScanReport(t_s, pose, tuple(sightings), covered)
         return ScanOutcome(report, tuple(missed), tuple(spurious))

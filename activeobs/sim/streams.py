@@ -1,7 +1,7 @@
 """Seeded random streams of one simulation run.
 
 One seed gives independent streams, one per source of randomness, so that (for example) a scheme
-that scans more often does not change what the readers do under the same seed.
+that scans more often does not change what the movers do under the same seed.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ T = TypeVar("T")
 
 @dataclass(frozen=True)
 class RandomStreams:
-    readers: np.random.Generator
+    movers: np.random.Generator
     sensing: np.random.Generator
     durations: np.random.Generator
     faults: np.random.Generator
@@ -25,9 +25,9 @@ class RandomStreams:
     @classmethod
     def from_seed(cls, seed: int) -> RandomStreams:
         # Spawned children depend only on their index: adding a stream keeps the others.
-        readers, sensing, durations, faults = np.random.SeedSequence(seed).spawn(4)
+        movers, sensing, durations, faults = np.random.SeedSequence(seed).spawn(4)
         return cls(
-            np.random.default_rng(readers),
+            np.random.default_rng(movers),
             np.random.default_rng(sensing),
             np.random.default_rng(durations),
             np.random.default_rng(faults),

@@ -1,6 +1,6 @@
-"""The static floor plan: room, walls, furniture and the places books sit on.
+"""The static floor plan: room, walls and the places objects lie on.
 
-This is the map the robot legitimately knows. It holds no book positions.
+This is the map the robot legitimately knows. It holds no object positions.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon, box
 
-from activeobs.scenario.schema import Furniture, FurnitureKind, Scenario, Side, Wall
+from activeobs.scenario.schema import Place as PlaceSpec
+from activeobs.scenario.schema import Scenario, Side, Surface, Wall, World
 from activeobs.world.pose import Pose2D, heading
 
 XY = tuple[float, float]
@@ -33,14 +34,17 @@ _NORMALS: Mapping[Side, XY] = MappingProxyType(
 
 @dataclass(frozen=True)
 class Place:
-    """A piece of furniture books can sit on, with where to stand and where to look.
+    """A place objects lie on (a shelf, a table, a rack, a bed), with where to stand and where
+    to look.
 
     `face_segment` runs along the accessible side in increasing x (north/south faces) or
-    increasing y (east/west faces); `marker_slots` follow the same order.
+    increasing y (east/west faces); `marker_slots` follow the same order. Objects lie along the
+    face (`surface` face) or on the top's centre line (`surface` top).
     """
 
     name: str
-    kind: FurnitureKind
+    type: str
+    surface: Surface
     polygon: Polygon
     face: Side
     face_segment: tuple[XY, XY]
@@ -58,8 +62,8 @@ class Place:
     def look_at_xy(self) -> XY:
         """Where a scan aims: the centre of the marker slots.
 
-        For a shelf that is the face centre; for a table it is the top's centre, where its
-        markers lie.
+        For a face surface that is the face centre; for a top surface the top's centre, where
+        its markers lie.
         """
         xs = [p[0] for p in self.marker_slots]
         ys = [p[1] for p in self.marker_slots]
@@ -68,7 +72,7 @@ class Place:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """Something the robot cannot drive through: a piece of furniture or a wall."""
+    """Something the robot cannot drive through: a place or a wall."""
 
     name: str
     polygon: Polygon
@@ -76,7 +80,7 @@ class Obstacle:
 
 
 def slot_fill_order(count: int) -> tuple[int, ...]:
-    """Slot indices from the middle outwards: the order books fill a place in.
+    """Slot indices from the middle outwards: the order objects fill a place in.
 
     The middle is what a scan from the access pose sees best.
     """
@@ -84,7 +88,7 @@ def slot_fill_order(count: int) -> tuple[int, ...]:
     return tuple(sorted(range(count), key=lambda i: (abs(i - middle), i)))
 
 
-def _face_geometry(item: Furniture) -> tuple[tuple[XY, XY], XY, float]:
+def _face_geometry(item: PlaceSpec) -> tuple[tuple[XY, XY], XY, float]:
     """The face segment, the outward unit normal and the half depth (centre to face)."""
     cx, cy = item.center
     half_x, half_y = item.size_m[0] / 2.0, item.size_m[1] / 2.0
@@ -109,7 +113,7 @@ def _slots_along(a: XY, b: XY, count: int) -> tuple[XY, ...]:
     )
 
 
-def _make_place(item: Furniture, access_distance_m: float) -> Place:
+def _make_place(item: PlaceSpec, world: World, access_distance_m: float) -> Place:
     """`access_distance_m`: robot radius plus standoff, measured from the face."""
     cx, cy = item.center
     polygon = box(
@@ -122,25 +126,27 @@ def _make_place(item: Furniture, access_distance_m: float) -> Place:
     reach_m = half_depth_m + access_distance_m
     access_xy = (cx + normal[0] * reach_m, cy + normal[1] * reach_m)
     access_pose = Pose2D(access_xy[0], access_xy[1], heading(access_xy, (cx, cy)))
-    if item.kind is FurnitureKind.SHELF:
-        slots = _slots_along(face_segment[0], face_segment[1], item.capacity)
+    surface = world.surface_of(item)
+    if surface is Surface.FACE:
+        slots = _slots_along(face_segment[0], face_segment[1], world.slots_of(item))
     else:
         # The top's centre line, parallel to the face: the face shifted to the centre.
         (x1, y1), (x2, y2) = face_segment
         shift_x, shift_y = -normal[0] * half_depth_m, -normal[1] * half_depth_m
         a = (x1 + shift_x, y1 + shift_y)
         b = (x2 + shift_x, y2 + shift_y)
-        slots = _slots_along(a, b, item.capacity)
+        slots = _slots_along(a, b, world.slots_of(item))
     return Place(
         name=item.name,
-        kind=item.kind,
+        type=item.type,
+        surface=surface,
         polygon=polygon,
         face=item.face,
         face_segment=face_segment,
         normal_xy=normal,
         access_pose=access_pose,
         marker_slots=slots,
-        blocks_view=item.blocks_view,
+        blocks_view=world.occludes(item),
     )
 
 
@@ -172,10 +178,10 @@ class FloorPlan:
         wall_obstacles = tuple(
             Obstacle(f"wall_{i + 1}", polygon, blocks_view=True) for i, polygon in enumerate(walls)
         )
-        furniture_obstacles = tuple(
+        place_obstacles = tuple(
             Obstacle(p.name, p.polygon, p.blocks_view) for p in self._places.values()
         )
-        self._obstacles = furniture_obstacles + wall_obstacles
+        self._obstacles = place_obstacles + wall_obstacles
         self._access_xy = np.array(
             [p.access_pose.xy() for p in self._places.values()], dtype=float
         ).reshape(-1, 2)
@@ -188,7 +194,8 @@ class FloorPlan:
         room_spec = scenario.world.room
         robot = scenario.robot
         access_distance_m = robot.standoff_m + robot.radius_m
-        places = {f.name: _make_place(f, access_distance_m) for f in scenario.world.furniture}
+        world = scenario.world
+        places = {p.name: _make_place(p, world, access_distance_m) for p in world.places}
         door: tuple[XY, XY] | None = None
         if room_spec.door_x_m is not None:
             half_door_m = room_spec.door_width_m / 2.0
@@ -229,7 +236,7 @@ class FloorPlan:
 
     @property
     def obstacles(self) -> tuple[Obstacle, ...]:
-        """Furniture (scenario order) then walls (named wall_1, wall_2, ...)."""
+        """Places (scenario order) then walls (named wall_1, wall_2, ...)."""
         return self._obstacles
 
     def place(self, name: str) -> Place:

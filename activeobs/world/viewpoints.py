@@ -12,7 +12,7 @@ from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from activeobs.scenario.schema import FurnitureKind
+from activeobs.scenario.schema import Surface
 from activeobs.world.floorplan import FloorPlan, Place
 from activeobs.world.paths import PathPlanner
 from activeobs.world.pose import Pose2D, heading
@@ -28,7 +28,7 @@ _MIN_RADIUS_M = 0.3
 def _candidates(place: Place, camera: CameraModel) -> Iterator[Pose2D]:
     cx, cy = place.look_at_xy
     normal_rad = math.atan2(place.normal_xy[1], place.normal_xy[0])
-    if place.kind is FurnitureKind.TABLE:
+    if place.surface is Surface.TOP:
         offsets = np.linspace(-math.pi, math.pi, _TABLE_BEARINGS, endpoint=False)
     else:
         # Stay a little inside the viewing-angle limit: the corner slots see the robot at a

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from activeobs.scenario.schema import Camera, FurnitureKind
+from activeobs.scenario.schema import Camera, Surface
 from activeobs.world.floorplan import XY, FloorPlan, Place
 from activeobs.world.pose import Pose2D, wrap_angle
 
@@ -60,7 +60,7 @@ class CameraModel:
             return False
         if not self.in_fov(pose, point_xy):
             return False
-        if place.kind is FurnitureKind.TABLE:
+        if place.surface is Surface.TOP:
             return floorplan.view_blocker_between(pose.xy(), point_xy, exclude=place.name) is None
         nx_, ny_ = place.normal_xy
         if (dx * nx_ + dy * ny_) / distance_m < self._cos_max_view - _ANGLE_TOL_RAD:

@@ -1,19 +1,5 @@
-"""The library domain: PDDL and behavior metadata as data files, plus the state <-> plan mapping."""
+"""The library domain of Xiao, Yang and Mao (2023): deliver books from shelves to tables.
 
-from activeobs.domains.library.library import (
-    COST_UNITS_PER_S,
-    HERE,
-    LibraryDomain,
-    PlanningState,
-    TravelCost,
-    library_domain_dir,
-)
-
-__all__ = [
-    "COST_UNITS_PER_S",
-    "HERE",
-    "LibraryDomain",
-    "PlanningState",
-    "TravelCost",
-    "library_domain_dir",
-]
+`domain.pddl` and `behaviors.yaml` are the domain; `domain.py` holds its one hook (which trips
+a delivery plan can make). Nothing is imported here, so that finding the folder is cheap.
+"""

@@ -1,55 +1,54 @@
 # How the actions of domain.pddl run on the robot, and the observation behaviors of the domain.
-#
-# task_behaviors: one entry per PDDL action.
-#   skill       the robot skill that runs it (navigate, fetch, place)
-#   target      the parameter naming where the robot must be for it
-#   travel      [from, to]: its duration is the travel time between these parameters, or
-#   duration    a field of the scenario's `durations` (fetch_s, place_s, ...)
-#   limit       a field of the scenario's `limits`: its maximum execution time
-#   observable  predicates of its preconditions the robot can check with its camera
-#   serves      (navigation) behaviors a trip is made for: the trip relies on the observable
-#               preconditions of the next such step at its target
-# observation_behaviors: search (pi_s) and verify (pi_o).
-#   target      the predicate the observation establishes
-#   trigger     when it is needed; result: what it reports (both for people and tools)
-#   skill, duration, limit as above
+# The durations and limits are Table 2 of the paper; a scenario may override them by name
+# (durations_s, limits_s). See docs/domains.md for every key.
+robot:
+  at: robot-at
+  here: here
+  initial: ["hand-empty()"]
+
+costs:
+  travel: travel-cost
+  units_per_s: 10  # PDDL costs are integers: deciseconds
+
+observables:
+  on: {object: b, place: p}  # on(?b - book, ?p - furniture): a book lies on one place at a time
+
 task_behaviors:
   goto_shelf:
     skill: navigate
     target: to
     travel: [from, to]
-    limit: goto_shelf_s
-    serves: [fetch]
+    limit_s: 70.0
   goto_table:
     skill: navigate
     target: to
     travel: [from, to]
-    limit: goto_table_s
-    serves: [fetch]
+    limit_s: 70.0
   fetch:
-    skill: fetch
+    skill: pick
     target: p
-    duration: fetch_s
-    limit: fetch_s
-    observable: [on]
+    args: {object: b, place: p}
+    duration_s: 25.0
+    limit_s: 60.0
+    cost: fetch-cost
   place:
     skill: place
     target: t
-    duration: place_s
-    limit: place_s
+    args: {object: b, place: t}
+    duration_s: 12.0
+    limit_s: 30.0
+    cost: place-cost
 
 observation_behaviors:
   search:
-    target: on
-    skill: scan
-    duration: scan_s
-    limit: search_s
+    duration_s: 8.0
+    limit_s: null
     trigger: a task step needs on(?b, ?p) and no place of ?b is believed
     result: on(?b, ?p) where ?b is seen; not on(?b, ?p) for each place covered without seeing it
   verify:
-    target: on
-    skill: scan
-    duration: scan_s
-    limit: verify_s
+    duration_s: 8.0
+    limit_s: 15.0
     trigger: a task step needs on(?b, ?p) and its confidence is below the threshold
     result: on(?b, ?p) refreshed if ?b is seen there; not on(?b, ?p) if ?p is covered without it
+
+plugin: activeobs.domains.library.domain:LibraryDomain

@@ -1,14 +1,19 @@
-"""The library simulator: a `RobotSkills` backend running in virtual time.
+"""The world simulator: a `RobotSkills` backend running in virtual time.
 
-Time moves only through `advance`. Everything that happens inside an interval (a reader moving a
-book, a skill ending) happens at its exact time; at equal times reader events come first, so a
-fetch ending at the moment a reader takes the book fails. Results and feedback are queued for
+A world of places, objects that lie on them and people who stand at them, movers who carry
+objects around or walk, a camera that reads markers, and a robot with navigate, scan, pick and
+place skills; everything is configured by the scenario, whatever its domain (a library, a
+warehouse, a hospital).
+
+Time moves only through `advance`. Everything that happens inside an interval (a mover taking an
+object, a skill ending) happens at its exact time; at equal times mover events come first, so a
+pick ending at the moment a mover takes the object fails. Results and feedback are queued for
 `poll` and also returned by `advance`.
 
 Goals run one at a time. A navigation can be suspended, the robot stopping where it is; other
 goals may then run, and `resume` replans from wherever the robot is to the original goal.
 
-One seed drives everything, through independent streams for readers, sensing noise and duration
+One seed drives everything, through independent streams for movers, sensing noise, duration
 jitter (`activeobs.sim.streams`), so the same seed and the same goals give the same event log.
 """
 
@@ -21,7 +26,8 @@ import msgspec
 
 from activeobs.robot.skills import (
     FailureKind,
-    FetchGoal,
+    PickGoal,
+    PlaceGoal,
     NavigateGoal,
     ScanGoal,
     ScanReport,
@@ -34,11 +40,11 @@ from activeobs.robot.skills import (
 )
 from activeobs.scenario.schema import Scenario
 from activeobs.sim.body import RobotBody
-from activeobs.sim.books import BookLedger
+from activeobs.sim.objects import ObjectLedger
 from activeobs.sim.event_log import EventLog
 from activeobs.sim.execution import GoalRecord, Run
 from activeobs.sim.ground_truth import GroundTruth
-from activeobs.sim.readers import ReaderSchedule
+from activeobs.sim.movers import MoverSchedule
 from activeobs.sim.sensing import MarkerSensor
 from activeobs.sim.streams import RandomStreams
 from activeobs.world.floorplan import FloorPlan
@@ -54,11 +60,12 @@ def _pose_record(pose: Pose2D) -> list[float]:
     return [pose.x_m, pose.y_m, pose.yaw_rad]
 
 
-class LibrarySim:
+class WorldSim:
     """Implements `activeobs.robot.skills.RobotSkills` for a scenario, in virtual time."""
 
     def __init__(self, scenario: Scenario) -> None:
         self._scenario = scenario
+        self._destinations, self._mover_places = _task_places(scenario)
         self._floorplan = FloorPlan.from_scenario(scenario)
         self._planner = PathPlanner(self._floorplan, scenario.robot.radius_m)
         self._motion = MotionModel.from_scenario(scenario.robot)
@@ -73,12 +80,11 @@ class LibrarySim:
         self._seed = scenario.seed if seed is None else seed
         streams = RandomStreams.from_seed(self._seed)
         self._now_s = 0.0
-        self._ledger = BookLedger(self._floorplan, scenario.books)
-        self._destinations = {task.book: task.to for task in scenario.tasks}
-        self._delivered: set[str] = set()  # books the robot put on their destination
+        self._ledger = ObjectLedger(self._floorplan, scenario.objects)
+        self._delivered: set[str] = set()  # objects the robot put on their destination
         self._body = RobotBody(self._floorplan.start_pose)
-        self._readers = ReaderSchedule(
-            scenario.readers, scenario.shelves(), streams.readers, self._is_spared
+        self._movers = MoverSchedule(
+            scenario.movers, self._mover_places.__getitem__, streams.movers, self._is_spared
         )
         self._sensor = MarkerSensor(
             self._floorplan,
@@ -101,9 +107,9 @@ class LibrarySim:
             seed=self._seed,
             scenario=scenario.name,
             pose=_pose_record(self._body.pose),
-            books=self._ledger.snapshot(),
+            objects=self._ledger.snapshot(),
         )
-        self.advance(0.0)  # reader events at t = 0 happen before the run
+        self.advance(0.0)  # mover events at t = 0 happen before the run
 
     @property
     def now_s(self) -> float:
@@ -119,7 +125,7 @@ class LibrarySim:
 
     @property
     def floorplan(self) -> FloorPlan:
-        """The static map (no book positions): fine to share with agents."""
+        """The static map (no object positions): fine to share with agents."""
         return self._floorplan
 
     @property
@@ -132,8 +138,8 @@ class LibrarySim:
         return GroundTruth(self._ledger, self._body)
 
     def next_event_s(self) -> float | None:
-        """Time of the next reader event or skill completion, if any."""
-        times = [t for t in (self._readers.next_time_s(), self._active_end_s()) if t is not None]
+        """Time of the next mover event or skill completion, if any."""
+        times = [t for t in (self._movers.next_time_s(), self._active_end_s()) if t is not None]
         return min(times) if times else None
 
     def step(self, dt_s: float) -> list[SkillEvent]:
@@ -148,15 +154,15 @@ class LibrarySim:
         if not until_s >= self._now_s:
             raise ValueError(f"virtual time cannot go back: {until_s} < {self._now_s}")
         while True:
-            reader_s = self._readers.next_time_s()
+            mover_s = self._movers.next_time_s()
             goal_s = self._active_end_s()
-            times = [t for t in (reader_s, goal_s) if t is not None]
+            times = [t for t in (mover_s, goal_s) if t is not None]
             if not times or min(times) > until_s:
                 break
             t_s = min(times)
             self._move_to(t_s)
-            if reader_s == t_s:
-                self._log.add(self._readers.fire(self._ledger))
+            if mover_s == t_s:
+                self._log.add(self._movers.fire(self._ledger))
             elif self._active is not None:
                 self._complete(self._active)
         self._move_to(until_s)
@@ -262,11 +268,14 @@ class LibrarySim:
             named = [goal.place] if goal.place is not None else []
         elif isinstance(goal, ScanGoal):
             named = [goal.place] if goal.place is not None else []
-        elif isinstance(goal, FetchGoal):
-            if goal.book not in self._ledger.marker_ids:
-                raise SkillError(f"unknown book {goal.book!r}")
+        elif isinstance(goal, PickGoal):
+            if goal.object not in self._ledger.marker_ids:
+                raise SkillError(f"unknown object {goal.object!r}")
             named = [goal.place]
         else:
+            for who in (goal.object, goal.recipient):
+                if who is not None and who not in self._ledger.marker_ids:
+                    raise SkillError(f"unknown object or person {who!r}")
             named = [goal.place]
         for name in named:
             if name not in places:
@@ -286,9 +295,8 @@ class LibrarySim:
                 look_at = self._floorplan.place(goal.place).look_at_xy
                 turn = self._motion.turn(self._body.pose, heading(self._body.pose.xy(), look_at))
             primitives = () if turn is None else (turn,)
-            scan_s = self._jitter(self._scenario.durations.scan_s)
-            record.run = Run(self._now_s, primitives, scan_s)
-        elif isinstance(goal, FetchGoal):
+            record.run = Run(self._now_s, primitives, self._jitter(goal.nominal_s))
+        elif isinstance(goal, PickGoal):
             problem = self._not_at(goal.place)
             failure = FailureKind.NOT_AT_PLACE
             if problem is None and self._ledger.holding is not None:
@@ -297,20 +305,21 @@ class LibrarySim:
             if problem is not None:
                 self._finish(record, SkillState.FAILED, problem, failure=failure)
                 return
-            durations = self._scenario.durations
-            record.book_found = self._ledger.place_of(goal.book) == goal.place
-            nominal_s = durations.fetch_s if record.book_found else durations.fetch_failed_s
+            record.object_found = self._ledger.place_of(goal.object) == goal.place
+            absent_s = self._scenario.simulation.absent_attempt_s
+            nominal_s = goal.nominal_s if record.object_found else absent_s
             record.run = Run(self._now_s, (), self._jitter(nominal_s))
         else:
             problem = self._not_at(goal.place)
             failure = FailureKind.NOT_AT_PLACE
-            if problem is None and self._ledger.holding is None:
-                problem = "not holding a book"
+            held = self._ledger.holding
+            if problem is None and (held is None or goal.object not in (None, held)):
+                problem = f"not holding {goal.object or 'anything'}"
                 failure = FailureKind.INVALID
             if problem is not None:
                 self._finish(record, SkillState.FAILED, problem, failure=failure)
                 return
-            record.run = Run(self._now_s, (), self._jitter(self._scenario.durations.place_s))
+            record.run = Run(self._now_s, (), self._jitter(goal.nominal_s))
 
     def _begin_navigation(self, record: GoalRecord) -> None:
         target = record.target
@@ -351,44 +360,57 @@ class LibrarySim:
                 spurious=msgspec.to_builtins(outcome.spurious),
             )
             self._finish(record, SkillState.SUCCEEDED, "scanned", outcome.report)
-        elif isinstance(goal, FetchGoal):
-            self._complete_fetch(record, goal)
+        elif isinstance(goal, PickGoal):
+            self._complete_pick(record, goal)
+        elif goal.recipient is not None:
+            self._complete_hand_over(record, goal, goal.recipient)
         else:
-            slot = self._ledger.free_slot(goal.place)
-            if slot is None:
-                self._finish(
-                    record,
-                    SkillState.FAILED,
-                    f"{goal.place} has no free slot",
-                    failure=FailureKind.FULL,
-                )
-                return
-            if self._fault(self._scenario.faults.place_failure):
-                self._finish(record, SkillState.FAILED, "place failed", failure=FailureKind.FAULT)
-                return
-            book = self._ledger.holding
-            self._ledger.put(goal.place)
-            if book is not None and self._destinations.get(book) == goal.place:
-                self._delivered.add(book)
-            self._log.append("book_placed", self._now_s, book=book, place=goal.place, slot=slot)
-            self._finish(record, SkillState.SUCCEEDED, f"placed {book} on {goal.place}")
+            self._complete_place(record, goal)
 
-    def _complete_fetch(self, record: GoalRecord, goal: FetchGoal) -> None:
-        if not record.book_found:
-            reason = f"{goal.book} is not on {goal.place}"
+    def _complete_pick(self, record: GoalRecord, goal: PickGoal) -> None:
+        if not record.object_found:
+            reason = f"{goal.object} is not at {goal.place}"
             self._finish(record, SkillState.FAILED, reason, failure=FailureKind.ABSENT)
-        elif self._ledger.place_of(goal.book) != goal.place:
-            reason = f"{goal.book} was taken from {goal.place} during the fetch"
+        elif self._ledger.place_of(goal.object) != goal.place:
+            reason = f"{goal.object} was taken from {goal.place} during the pick"
             self._finish(record, SkillState.FAILED, reason, failure=FailureKind.ABSENT)
         elif self._fault(self._scenario.faults.grasp_failure):
             self._finish(record, SkillState.FAILED, "grasp failed", failure=FailureKind.FAULT)
         else:
-            slot = self._ledger.slot_of(goal.book)
-            self._ledger.pick(goal.book)
+            slot = self._ledger.slot_of(goal.object)
+            self._ledger.pick(goal.object)
             self._log.append(
-                "book_picked", self._now_s, book=goal.book, place=goal.place, slot=slot
+                "object_picked", self._now_s, object=goal.object, place=goal.place, slot=slot
             )
-            self._finish(record, SkillState.SUCCEEDED, f"holding {goal.book}")
+            self._finish(record, SkillState.SUCCEEDED, f"holding {goal.object}")
+
+    def _complete_place(self, record: GoalRecord, goal: PlaceGoal) -> None:
+        slot = self._ledger.free_slot(goal.place)
+        if slot is None:
+            reason = f"{goal.place} has no free slot"
+            self._finish(record, SkillState.FAILED, reason, failure=FailureKind.FULL)
+            return
+        if self._fault(self._scenario.faults.place_failure):
+            self._finish(record, SkillState.FAILED, "place failed", failure=FailureKind.FAULT)
+            return
+        obj = self._ledger.holding
+        self._ledger.put(goal.place)
+        if obj is not None and goal.place in self._destinations.get(obj, ()):
+            self._delivered.add(obj)
+        self._log.append("object_placed", self._now_s, object=obj, place=goal.place, slot=slot)
+        self._finish(record, SkillState.SUCCEEDED, f"placed {obj} at {goal.place}")
+
+    def _complete_hand_over(self, record: GoalRecord, goal: PlaceGoal, recipient: str) -> None:
+        if self._ledger.place_of(recipient) != goal.place:
+            reason = f"{recipient} is not at {goal.place}"
+            self._finish(record, SkillState.FAILED, reason, failure=FailureKind.ABSENT)
+            return
+        if self._fault(self._scenario.faults.place_failure):
+            self._finish(record, SkillState.FAILED, "hand-over failed", failure=FailureKind.FAULT)
+            return
+        obj = self._ledger.hand_over(recipient)
+        self._log.append("object_handed", self._now_s, object=obj, to=recipient, place=goal.place)
+        self._finish(record, SkillState.SUCCEEDED, f"handed {obj} to {recipient}")
 
     def _finish(
         self,
@@ -448,9 +470,9 @@ class LibrarySim:
         """Whether an injected fault happens now; no draw when faults are off."""
         return rate > 0.0 and float(self._fault_rng.random()) < rate
 
-    def _is_spared(self, book: str) -> bool:
-        """Readers leave a delivered book alone, if the scenario says so."""
-        return self._scenario.readers.spare_delivered and book in self._delivered
+    def _is_spared(self, obj: str) -> bool:
+        """Movers leave a delivered object alone, if the scenario says so."""
+        return self._scenario.movers.spare_delivered and obj in self._delivered
 
     def _move_to(self, t_s: float) -> None:
         """Bring the robot to time `t_s` along the active goal's motion."""
@@ -482,7 +504,7 @@ class LibrarySim:
         body.mark()
 
     def _jitter(self, nominal_s: float) -> float:
-        j = self._scenario.durations.jitter_fraction
+        j = self._scenario.simulation.jitter_fraction
         if j == 0.0:
             return nominal_s  # no jitter, no draw
         return nominal_s * (1.0 - j + 2.0 * j * float(self._duration_rng.random()))
@@ -501,3 +523,28 @@ class LibrarySim:
     def _emit(self, event: SkillEvent) -> None:
         self._outbox.append(event)
         self._since_advance.append(event)
+
+
+def _task_places(
+    scenario: Scenario,
+) -> tuple[dict[str, tuple[str, ...]], dict[str, tuple[str, ...]]]:
+    """Where the tasks take each object (a goal naming one object and one place), and where
+    movers may put each object: places of the types objects of its type start at."""
+    places = set(scenario.place_names())
+    objects = {o.name: o for o in scenario.objects}
+    destinations: dict[str, tuple[str, ...]] = {}
+    for text in scenario.tasks:
+        args = [a.strip() for a in text[text.index("(") + 1 : text.rindex(")")].split(",")]
+        named_objects = [a for a in args if a in objects]
+        named_places = [a for a in args if a in places]
+        if len(named_objects) == 1 and named_places:
+            destinations[named_objects[0]] = tuple(named_places)
+    place_type = {p.name: p.type for p in scenario.world.places}
+    start_types: dict[str, set[str]] = {}
+    for obj in scenario.objects:
+        start_types.setdefault(obj.type, set()).add(place_type[obj.at])
+    movable = {
+        name: tuple(p for p in scenario.place_names() if place_type[p] in start_types[obj.type])
+        for name, obj in objects.items()
+    }
+    return destinations, movable
