@@ -54,7 +54,11 @@ class KnowledgeAgent(Agent):
         return self._kb
 
     def with_base(self, kb: KnowledgeBase) -> KnowledgeAgent:
-        """The same agent over another base (a restored one)."""
+        """The same agent over another base (a restored one, read back with this agent's
+        functional predicates if it lost them)."""
+        functional = self._kb.functional
+        if kb.functional != functional:
+            kb = KnowledgeBase.from_records(kb.to_records(), kb.decay, functional)
         return KnowledgeAgent(
             kb,
             threshold=self._threshold,

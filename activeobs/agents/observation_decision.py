@@ -14,9 +14,9 @@ searches did not find.
 
 from __future__ import annotations
 
-import msgspec
-
 from collections.abc import Mapping
+
+import msgspec
 
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep

@@ -47,7 +47,6 @@ from activeobs.schemes.base import Admission
 from activeobs.world.pose import Pose2D
 
 
-
 @dataclass(frozen=True)
 class AdmissionCheck:
     """The deadline-safe test of one request, kept for the trace and for tests."""

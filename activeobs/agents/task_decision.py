@@ -210,9 +210,7 @@ class TaskDecisionAgent(Agent):
             if goal in added:
                 del self._tasks[task]
                 self._delivered.append(task)
-                self.publish(
-                    topics.TASK_DONE, TaskDone(task, goal, step.step_id, self.now_s())
-                )
+                self.publish(topics.TASK_DONE, TaskDone(task, goal, step.step_id, self.now_s()))
         for fact in deleted:
             locator = self._observed.get(fact.predicate)
             if locator is not None:
@@ -335,7 +333,9 @@ class TaskDecisionAgent(Agent):
         open_tasks = {t: g for t, g in self._tasks.items() if t not in self._seen_done or t in held}
         # Deliveries to a full destination wait while other tasks remain.
         waiting = {
-            t for t, g in open_tasks.items() if self._full[self._destination(g) or ""] and t not in held
+            t
+            for t, g in open_tasks.items()
+            if self._full[self._destination(g) or ""] and t not in held
         }
         if len(waiting) < len(open_tasks):
             open_tasks = {t: g for t, g in open_tasks.items() if t not in waiting}

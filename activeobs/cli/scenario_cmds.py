@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 from typing import Annotated
 
@@ -15,22 +16,24 @@ IMAGE_SUFFIXES = (".png", ".svg")
 
 def summary(scenario: Scenario) -> str:
     """One line: what the scenario holds."""
+    types = Counter(p.type for p in scenario.world.places)
     counts = [
-        (len(scenario.books), "book"),
+        (len(scenario.objects), "object"),
         (len(scenario.tasks), "task"),
-        (len(scenario.shelves()), "shelf"),
-        (len(scenario.tables()), "table"),
+        *((n, t) for t, n in types.items()),
         (len(scenario.world.walls), "wall"),
-        (len(scenario.readers.events), "reader event"),
+        (len(scenario.movers.events), "mover event"),
     ]
     parts = ", ".join(f"{n} {_plural(word, n)}" for n, word in counts)
-    return f"{scenario.name} ({parts})"
+    return f"{scenario.name} ({scenario.domain}: {parts})"
 
 
 def _plural(word: str, count: int) -> str:
     if count == 1:
         return word
-    return word[:-1] + "ves" if word.endswith("lf") else word + "s"
+    if word.endswith("lf"):
+        return word[:-1] + "ves"
+    return word + ("es" if word.endswith(("s", "sh", "ch", "x")) else "s")
 
 
 def validate(scenario: ScenarioArg) -> None:

@@ -22,7 +22,6 @@ from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.core.errors import ActiveObsError
 from activeobs.distributed.spec import LaunchSpec, build_named_agent, transport_config
 from activeobs.knowledge.base import KnowledgeBase
-from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.knowledge.store import KnowledgeStore
 from activeobs.runtime.durable import DurableKnowledgeHost
 from activeobs.runtime.remote import AgentHost
@@ -32,7 +31,7 @@ def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
     agent = build_named_agent(spec, agent_name)
     if not isinstance(agent, KnowledgeAgent):
         return AgentHost(agent)
-    decay = ExponentialDecay.from_scenario(spec.scenario().knowledge)
+    decay = agent.kb.decay
 
     def rebuild(kb: KnowledgeBase | None) -> KnowledgeAgent:
         return agent if kb is None else agent.with_base(kb)

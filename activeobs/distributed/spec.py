@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import msgspec
 
 from activeobs.experiments.run import AgentBuilder, RunContext, initial_knowledge
+from activeobs.knowledge.base import KnowledgeBase
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
@@ -45,18 +46,19 @@ def agent_builder(spec: LaunchSpec) -> AgentBuilder:
     scenario = spec.scenario()
     scheme = get_scheme(spec.scheme)
 
+    context = RunContext.for_scenario(scenario)
+
     @cache
     def sim() -> SimBackend:
-        backend = make("library", scenario)
+        backend = make(scenario.simulator, scenario)
         backend.reset(seed=spec.seed)
         return backend
 
+    def knowledge() -> KnowledgeBase:
+        return initial_knowledge(scenario, scheme, context, sim().ground_truth.object_places())
+
     return AgentBuilder(
-        scenario,
-        scheme,
-        RunContext.for_scenario(scenario),
-        knowledge=lambda: initial_knowledge(scenario, scheme, sim().ground_truth.book_places()),
-        robot=lambda: SkillServer(sim()),
+        scenario, scheme, context, knowledge=knowledge, robot=lambda: SkillServer(sim())
     )
 
 

@@ -176,7 +176,7 @@ class DomainDefinition:
         """Every user type and its parent type (None at the top)."""
         return MappingProxyType(
             {
-                t.name: (t.father.name if t.father is not None else None)  # type: ignore[attr-defined]
+                t.name: (t.father.name if t.father is not None else None)
                 for t in self.template.user_types
             }
         )
@@ -340,18 +340,20 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
         if fact.predicate not in predicates:
             problems.append(f"robot.initial[{index}]: no predicate {fact.predicate}")
 
-    for name, entry in sorted(behaviors.observables.items()):
+    for name, observable in sorted(behaviors.observables.items()):
         fluent = predicates.get(name)
         if fluent is None:
             problems.append(f"observables.{name}: no predicate {name} in the PDDL domain")
             continue
         params = [p.name for p in fluent.signature]
         for role in ("object", "place"):
-            if getattr(entry, role) not in params:
-                problems.append(f"observables.{name}.{role}: no parameter ?{getattr(entry, role)}")
-        if entry.object == entry.place:
+            if getattr(observable, role) not in params:
+                problems.append(
+                    f"observables.{name}.{role}: no parameter ?{getattr(observable, role)}"
+                )
+        if observable.object == observable.place:
             problems.append(f"observables.{name}: object and place must differ")
-        elif params and params[0] != entry.object:
+        elif params and params[0] != observable.object:
             # The knowledge base keys a functional predicate on its leading arguments.
             problems.append(f"observables.{name}.object: expected its first parameter ?{params[0]}")
 
@@ -372,9 +374,11 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
             problems.append(
                 f"action {name}: preconditions must be a conjunction of literals ({exc})"
             )
-        params = {p.name for p in action.parameters}
+        action_params = {p.name for p in action.parameters}
         used = [entry.target, *(entry.travel or ()), *entry.args.values()]
-        problems += [f"task_behaviors.{name}: no parameter ?{p}" for p in used if p not in params]
+        problems += [
+            f"task_behaviors.{name}: no parameter ?{p}" for p in used if p not in action_params
+        ]
         skill = SKILLS.get(entry.skill)
         if skill is None:
             problems.append(

@@ -145,6 +145,25 @@ class PddlDomain(Domain):
             return PlaceGoal(args["place"], args["object"], args.get("recipient"), nominal_s)
         raise ValueError(f"{step.behavior}: no skill goal for skill {spec.skill!r}")
 
+    def initial_state(self) -> PlanningState:
+        """All the scenario's tasks, from the robot's own facts and the prior knowledge (the
+        newest prior fact per object): what a run plans first, before any observation."""
+        facts = set(self.initial_robot_facts())
+        goals = tuple(Fact.parse(t) for t in self.scenario.tasks)
+        known: dict[str, Fact] = {}
+        for prior in sorted(self.scenario.knowledge.prior, key=lambda p: -p.age_s):
+            fact = Fact.parse(prior.fact)
+            known[self.observables[fact.predicate].object_of(fact)] = fact
+        unlocated = []
+        for obj in dict.fromkeys(o for g in goals for o in self.goal_objects(g)):
+            if self.locator_of(obj) is None:
+                continue
+            if obj in known:
+                facts.add(known[obj])
+            else:
+                unlocated.append(obj)
+        return PlanningState(self.here, tuple(facts), goals, tuple(unlocated))
+
     # -- hooks ----------------------------------------------------------------------------------
 
     def trips(
@@ -186,8 +205,11 @@ class PddlDomain(Domain):
         second, stand_ins = self._projected(first, result.actions, later, state.unlocated)
         remaining = max(0.1, timeout_s - result.planning_time_s)
         rest = self._solve(second, stand_ins, travel, planner, remaining, memo)
+        more: Sequence[TaskStep]
         if rest.solved:
-            more = self.to_steps(rest.actions, plan_id, travel, first=len(steps), stand_ins=stand_ins)
+            more = self.to_steps(
+                rest.actions, plan_id, travel, first=len(steps), stand_ins=stand_ins
+            )
         else:
             more = self._placeholders(state.unlocated, plan_id, first=len(steps))
         return PlanOutcome(result, (*steps, *more))

@@ -120,9 +120,10 @@ def time_cap_s(scenario: Scenario) -> float:
     """
     room = scenario.world.room
     across_s = (room.width_m + room.height_m) / scenario.robot.linear_speed_mps
-    d = scenario.durations
-    per_task_s = 2.0 * across_s + d.fetch_s + d.place_s
-    search_s = len(scenario.shelves()) * (across_s / 2.0 + d.scan_s)
+    # The scenario's own durations, or generous ones (a minute a behavior) where it has none.
+    work_s = sum(scenario.durations_s.values()) or 60.0 * 4
+    per_task_s = 2.0 * across_s + work_s
+    search_s = len(scenario.world.places) * (across_s / 2.0 + work_s / 4.0)
     estimate_s = len(scenario.tasks) * (per_task_s + search_s)
     cap_s = math.ceil(3.0 * estimate_s / 600.0) * 600.0
     return min(MAX_TIME_CAP_S, max(MIN_TIME_CAP_S, cap_s))

@@ -64,13 +64,8 @@ ProgressCallback = Callable[[RunKey, bool], None]
 
 
 def scenario_is_random(scenario: Scenario) -> bool:
-    """Whether seeds change anything: sensor noise, stochastic readers or timing jitter."""
-    return (
-        scenario.camera.miss_probability > 0.0
-        or scenario.camera.false_positive_rate > 0.0
-        or scenario.readers.stochastic.rate_per_s > 0.0
-        or scenario.durations.jitter_fraction > 0.0
-    )
+    """Whether seeds change anything: sensor noise, movers, faults or timing jitter."""
+    return scenario.is_random()
 
 
 def run_path(out_dir: Path, key: RunKey) -> Path:

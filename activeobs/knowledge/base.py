@@ -107,6 +107,10 @@ class KnowledgeBase:
         self._heaps: dict[float, list[_Entry]] = {}  # per threshold, built on first use
         self._history: list[KnowledgeChange] = []
 
+    @property
+    def functional(self) -> Mapping[str, int]:
+        return dict(self._functional)
+
     # -- writing -------------------------------------------------------------------------------
 
     def tell(

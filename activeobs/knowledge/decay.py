@@ -12,6 +12,7 @@ import math
 from collections.abc import Mapping
 from typing import Protocol
 
+
 class DecayModel(Protocol):
     def confidence(self, initial: float, age_s: float, predicate: str) -> float:
         """Confidence at `age_s` of a fact of `predicate` observed with `initial` confidence."""

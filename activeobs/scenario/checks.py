@@ -143,7 +143,9 @@ class _Checker:
                 problems.append(
                     Problem(
                         ("world", "places", index, "type"),
-                        expected_one_of(place.type, types, what=f"type of the {self.d.name} domain"),
+                        expected_one_of(
+                            place.type, types, what=f"type of the {self.d.name} domain"
+                        ),
                     )
                 )
         for name in self.s.world.place_types:
@@ -208,7 +210,9 @@ class _Checker:
 
     # -- facts ----------------------------------------------------------------------------------
 
-    def _fact(self, loc: Loc, text: str, *, observable_only: bool) -> tuple[Fact | None, list[Problem]]:
+    def _fact(
+        self, loc: Loc, text: str, *, observable_only: bool
+    ) -> tuple[Fact | None, list[Problem]]:
         """The fact `text` names, or the problems with it."""
         try:
             fact = Fact.parse(text)
@@ -258,7 +262,7 @@ class _Checker:
             return self.places[name].type
         for obj in self.d.template.all_objects:
             if obj.name == name:
-                return str(obj.type.name)  # type: ignore[attr-defined]
+                return str(obj.type.name)
         return None
 
     def _prior(self) -> list[Problem]:
@@ -379,7 +383,9 @@ class _Checker:
                     problems.append(
                         Problem(
                             (key, name),
-                            expected_one_of(name, names, what=f"behavior of the {self.d.name} domain"),
+                            expected_one_of(
+                                name, names, what=f"behavior of the {self.d.name} domain"
+                            ),
                         )
                     )
                 elif key == "durations_s" and name in travel:

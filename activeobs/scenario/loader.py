@@ -69,7 +69,9 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, source, base_dir=file.parent)
 
 
-def parse_scenario(text: str, source: str = "<string>", *, base_dir: Path | None = None) -> Scenario:
+def parse_scenario(
+    text: str, source: str = "<string>", *, base_dir: Path | None = None
+) -> Scenario:
     """Validate and check scenario YAML text; `source` names it in messages. A domain given as
     a relative folder is found from `base_dir` (the scenario file's folder)."""
     document = read_yaml(text, source)

@@ -26,9 +26,9 @@ import msgspec
 
 from activeobs.robot.skills import (
     FailureKind,
+    NavigateGoal,
     PickGoal,
     PlaceGoal,
-    NavigateGoal,
     ScanGoal,
     ScanReport,
     SkillError,
@@ -40,11 +40,11 @@ from activeobs.robot.skills import (
 )
 from activeobs.scenario.schema import Scenario
 from activeobs.sim.body import RobotBody
-from activeobs.sim.objects import ObjectLedger
 from activeobs.sim.event_log import EventLog
 from activeobs.sim.execution import GoalRecord, Run
 from activeobs.sim.ground_truth import GroundTruth
 from activeobs.sim.movers import MoverSchedule
+from activeobs.sim.objects import ObjectLedger
 from activeobs.sim.sensing import MarkerSensor
 from activeobs.sim.streams import RandomStreams
 from activeobs.world.floorplan import FloorPlan

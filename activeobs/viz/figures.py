@@ -41,7 +41,7 @@ from activeobs.domain.behaviors import ObservationKind
 from activeobs.experiments.experiment import RunKey, RunRecord, load_records, trace_path
 from activeobs.scenario import load_scenario
 from activeobs.scenario.schema import Scenario
-from activeobs.viz.map_plot import SHELF_COLOUR, START_COLOUR, TABLE_COLOUR, draw_map
+from activeobs.viz.map_plot import START_COLOUR, draw_map, place_colours
 from activeobs.world.floorplan import FloorPlan
 
 SCHEME_ORDER = ("active", "reactive", "accompanying", "oracle")
@@ -197,16 +197,16 @@ def read_trace_view(path: Path) -> TraceView:
     return trace_view(records)
 
 
-def initial_book_places(scenario: Scenario) -> dict[str, str]:
-    """The books' true places when the run starts: `books[].place` with the reader events at
-    t = 0 applied in time order. As in the simulator, a move is skipped when the book is not
-    on its `from` place."""
-    places = {b.name: b.place for b in scenario.books}
-    for event in sorted(scenario.readers.events, key=lambda e: e.t_s):
+def initial_object_places(scenario: Scenario) -> dict[str, str]:
+    """The objects' true places when the run starts: `objects[].at` with the mover events at
+    t = 0 applied in time order. As in the simulator, a move is skipped when the object is not
+    at its `from` place."""
+    places = {o.name: o.at for o in scenario.objects}
+    for event in sorted(scenario.movers.events, key=lambda e: e.t_s):
         if event.t_s > 0.0:
             break
-        if places.get(event.book) == event.from_place:
-            places[event.book] = event.to_place
+        if places.get(event.object) == event.from_place:
+            places[event.object] = event.to_place
     return places
 
 
@@ -315,10 +315,12 @@ def _draw_trajectory(
     )
 
 
-def _trajectory_legend(scans_seen: set[str]) -> list[Any]:
+def _trajectory_legend(scans_seen: set[str], scenario: Scenario) -> list[Any]:
     handles: list[Any] = [
-        Patch(fc=SHELF_COLOUR, ec="black", label="shelf"),
-        Patch(fc=TABLE_COLOUR, ec="black", label="table"),
+        Patch(fc=colour, ec="black", label=type_name)
+        for type_name, colour in place_colours(scenario).items()
+    ]
+    handles += [
         Line2D([], [], marker=">", ls="", color=START_COLOUR, ms=8, label="start"),
         Line2D([], [], marker="*", ls="", color=END_COLOUR, ms=11, label="end"),
         Line2D(
@@ -350,14 +352,14 @@ def _trajectory_legend(scans_seen: set[str]) -> list[Any]:
                     label=label,
                 )
             )
-    handles.append(Line2D([], [], marker="s", ls="", mfc="#8e44ad", mec="white", label="book"))
+    handles.append(Line2D([], [], marker="s", ls="", mfc="#8e44ad", mec="white", label="object"))
     return handles
 
 
 def trajectories_figure(
     records: Sequence[RunRecord], scenario: Scenario, views: Mapping[str, TraceView]
 ) -> Figure:
-    """One map panel per scheme (its lowest-seed run): the books at their true places at t = 0,
+    """One map panel per scheme (its lowest-seed run): the objects at their true places at t = 0,
     the path with heading arrows, start and end, and the camera's field of view at every scan."""
     first = first_runs(records)
     schemes = _ordered(list(first))
@@ -381,7 +383,7 @@ def trajectories_figure(
         hspace=gap_h_in / axes_h_in,
     )
     floorplan = FloorPlan.from_scenario(scenario)  # one map for every panel
-    book_places = initial_book_places(scenario)
+    object_places = initial_object_places(scenario)
     fov_rad = math.radians(scenario.camera.fov_deg)
     diagonal_m = math.hypot(room.width_m, room.height_m)
     scale = min(1.5, max(0.5, diagonal_m / _REFERENCE_DIAGONAL_M))
@@ -395,7 +397,7 @@ def trajectories_figure(
             ax,
             scenario,
             floorplan=floorplan,
-            book_places=book_places,
+            object_places=object_places,
             show_access_poses=False,
             legend=False,
         )
@@ -416,14 +418,14 @@ def trajectories_figure(
         ax.set_visible(False)
     seeds = sorted({first[s].metrics.seed for s in schemes})
     fig.suptitle(
-        f"Robot trajectories (seed {', '.join(map(str, seeds))}); books at their true places "
+        f"Robot trajectories (seed {', '.join(map(str, seeds))}); objects at their true places "
         "at the start",
         fontsize=11.5,
         y=1.0 - 0.12 / height_in,
         va="top",
     )
     fig.legend(
-        handles=_trajectory_legend(scans_seen),
+        handles=_trajectory_legend(scans_seen, scenario),
         loc="lower center",
         ncol=9,
         fontsize=8.5,

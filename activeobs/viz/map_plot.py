@@ -1,5 +1,5 @@
-"""A top-down picture of a scenario's map: walls, shelves, tables, marker slots, books, the start
-pose, access poses and optionally a driven trajectory.
+"""A top-down picture of a scenario's map: walls, places (coloured by type), marker slots, the
+objects at their places, the start pose, access poses and optionally a driven trajectory.
 
 Uses matplotlib's object API with the Agg canvas (no pyplot state, no display needed).
 """
@@ -20,17 +20,17 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
-from activeobs.scenario.schema import FurnitureKind, Scenario
+from activeobs.scenario.schema import Scenario, Surface
 from activeobs.world.floorplan import FloorPlan, Place, slot_fill_order
 
-SHELF_COLOUR = "#9c6b3c"
-TABLE_COLOUR = "#7fb3d5"
+# Place types take these in the order they first appear in the scenario.
+PLACE_COLOURS = ("#9c6b3c", "#7fb3d5", "#a3be8c", "#d08770", "#b48ead", "#ebcb8b", "#88c0d0")
 WALL_COLOUR = "#3d3d3d"
 SLOT_COLOUR = "#d9d9d9"
 TRAJECTORY_COLOUR = "#c0392b"
 START_COLOUR = "#27ae60"
 ACCESS_COLOUR = "#555555"
-BOOK_COLOURS = ("#8e44ad", "#e67e22", "#16a085", "#2c3e50", "#d35400", "#c71585", "#1f77b4")
+OBJECT_COLOURS = ("#8e44ad", "#e67e22", "#16a085", "#2c3e50", "#d35400", "#c71585", "#1f77b4")
 
 _LABEL_GAP_M = 0.3
 _FORMATS = {".png": "png", ".svg": "svg"}
@@ -38,26 +38,32 @@ _FORMATS = {".png": "png", ".svg": "svg"}
 TrajectoryLike = Sequence[tuple[float, float]] | Sequence[tuple[float, float, float]]
 
 
-def _book_slots(
-    floorplan: FloorPlan, book_places: Mapping[str, str | None]
+def place_colours(scenario: Scenario) -> dict[str, str]:
+    """Place type -> its colour on maps."""
+    types = list(dict.fromkeys(p.type for p in scenario.world.places))
+    return {t: PLACE_COLOURS[i % len(PLACE_COLOURS)] for i, t in enumerate(types)}
+
+
+def _object_slots(
+    floorplan: FloorPlan, object_places: Mapping[str, str | None]
 ) -> dict[str, tuple[str, tuple[float, float]]]:
-    """Book -> (place, slot position), filling each place in the simulator's slot order."""
+    """Object -> (place, slot position), filling each place in the simulator's slot order."""
     used: dict[str, int] = {}
     out: dict[str, tuple[str, tuple[float, float]]] = {}
-    for book, place_name in book_places.items():
+    for obj, place_name in object_places.items():
         if place_name is None:
             continue
         place = floorplan.place(place_name)
         order = slot_fill_order(len(place.marker_slots))
         index = used.get(place_name, 0)
         used[place_name] = index + 1
-        out[book] = (place_name, place.marker_slots[order[index % len(order)]])
+        out[obj] = (place_name, place.marker_slots[order[index % len(order)]])
     return out
 
 
 def _label_anchor(place: Place) -> tuple[float, float, str, str, float]:
     """Where a place's name goes: behind it (away from its accessible side), so the front stays
-    free for books, access poses and trajectories. Returns x, y, ha, va and rotation."""
+    free for objects, access poses and trajectories. Returns x, y, ha, va and rotation."""
     minx, miny, maxx, maxy = place.polygon.bounds
     cx, cy = (minx + maxx) / 2.0, (miny + maxy) / 2.0
     back_x, back_y = -place.normal_xy[0], -place.normal_xy[1]
@@ -65,16 +71,16 @@ def _label_anchor(place: Place) -> tuple[float, float, str, str, float]:
     offset_m = half_depth_m + _LABEL_GAP_M
     x, y = cx + back_x * offset_m, cy + back_y * offset_m
     if back_x != 0.0:
-        # Beside an east/west face: vertical text for shelves against a wall, else horizontal.
-        if place.kind is FurnitureKind.SHELF:
+        # Beside an east/west face: vertical text for places along a wall, else horizontal.
+        if place.surface is Surface.FACE:
             return x, y, "center", "center", 90.0
         return x, y, ("left" if back_x > 0 else "right"), "center", 0.0
     return x, y, "center", ("bottom" if back_y > 0 else "top"), 0.0
 
 
-def _book_label_anchor(place: Place, stack: int) -> tuple[float, float, str, str]:
-    """Where the label of the `stack`-th book on a place goes: just past the far end of its face
-    and a little in front, clear of the access pose; further books stack outwards."""
+def _object_label_anchor(place: Place, stack: int) -> tuple[float, float, str, str]:
+    """Where the label of the `stack`-th object at a place goes: just past the far end of its
+    face and a little in front, clear of the access pose; further ones stack outwards."""
     (_, _), (x2, y2) = place.face_segment
     nx_, ny_ = place.normal_xy
     step_m = 0.3 * stack
@@ -89,13 +95,13 @@ def draw_map(
     *,
     floorplan: FloorPlan | None = None,
     trajectory: TrajectoryLike | None = None,
-    book_places: Mapping[str, str | None] | None = None,
+    object_places: Mapping[str, str | None] | None = None,
     show_access_poses: bool = True,
     legend: bool = True,
 ) -> None:
     """Draw the map on `ax`. Trajectory points are (x, y) or (t, x, y).
 
-    `book_places` defaults to the scenario's true initial places.
+    `object_places` defaults to the scenario's true initial places.
     """
     plan = floorplan if floorplan is not None else FloorPlan.from_scenario(scenario)
     width_m, height_m = scenario.world.room.width_m, scenario.world.room.height_m
@@ -110,8 +116,9 @@ def draw_map(
     for wall in plan.walls:
         ax.add_patch(PolygonPatch(list(wall.exterior.coords), closed=True, fc=WALL_COLOUR))
 
+    colours = place_colours(scenario)
     for place in plan.places.values():
-        colour = SHELF_COLOUR if place.kind is FurnitureKind.SHELF else TABLE_COLOUR
+        colour = colours[place.type]
         ax.add_patch(
             PolygonPatch(
                 list(place.polygon.exterior.coords), closed=True, fc=colour, ec="black", lw=0.8
@@ -125,25 +132,26 @@ def draw_map(
             pose = place.access_pose
             ax.plot(pose.x_m, pose.y_m, marker="+", ms=7, color=ACCESS_COLOUR, zorder=4)
 
-    places_of_books = (
-        book_places if book_places is not None else {b.name: b.place for b in scenario.books}
+    places_of_objects = (
+        object_places if object_places is not None else {o.name: o.at for o in scenario.objects}
     )
     per_place_count: dict[str, int] = {}
-    book_handles: list[Line2D] = []
-    for i, (book, (place_name, (bx, by))) in enumerate(_book_slots(plan, places_of_books).items()):
-        colour = BOOK_COLOURS[i % len(BOOK_COLOURS)]
-        book_handles.append(
+    object_handles: list[Line2D] = []
+    slots = _object_slots(plan, places_of_objects)
+    for i, (obj, (place_name, (bx, by))) in enumerate(slots.items()):
+        colour = OBJECT_COLOURS[i % len(OBJECT_COLOURS)]
+        object_handles.append(
             Line2D(
-                [], [], marker="s", ls="", mfc=colour, mec="white", label=f"{book} on {place_name}"
+                [], [], marker="s", ls="", mfc=colour, mec="white", label=f"{obj} at {place_name}"
             )
         )
         ax.scatter([bx], [by], s=60, c=colour, marker="s", edgecolors="white", zorder=5)
         place = plan.place(place_name)
         stack = per_place_count.get(place_name, 0)
         per_place_count[place_name] = stack + 1
-        lx, ly, ha, va = _book_label_anchor(place, stack)
+        lx, ly, ha, va = _object_label_anchor(place, stack)
         ax.annotate(
-            book.replace("_", " "),
+            obj.replace("_", " "),
             xy=(bx, by),
             xytext=(lx, ly),
             fontsize=7.5,
@@ -176,7 +184,7 @@ def draw_map(
     )
     ax.text(start.x_m + 0.25, start.y_m - 0.1, "start", fontsize=8, color=START_COLOUR)
 
-    margin_m = 0.7  # room for the labels of shelves against the walls
+    margin_m = 0.7  # room for the labels of places against the walls
     ax.set_xlim(-margin_m, width_m + margin_m)
     ax.set_ylim(-margin_m - 0.2, height_m + margin_m)
     ax.set_aspect("equal")
@@ -185,9 +193,10 @@ def draw_map(
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.set_axisbelow(True)
     if legend:
-        handles = [
-            Patch(fc=SHELF_COLOUR, ec="black", label="shelf"),
-            Patch(fc=TABLE_COLOUR, ec="black", label="table"),
+        handles: list[Patch | Line2D] = [
+            Patch(fc=colour, ec="black", label=type_name) for type_name, colour in colours.items()
+        ]
+        handles += [
             Line2D([], [], marker="o", ls="", mfc=SLOT_COLOUR, mec="black", label="marker slot"),
             Line2D([], [], marker=">", ls="", color=START_COLOUR, label="start pose"),
         ]
@@ -197,7 +206,8 @@ def draw_map(
             )
         if trajectory is not None:
             handles.append(Line2D([], [], color=TRAJECTORY_COLOUR, label="trajectory"))
-        handles.extend(book_handles)
+        if len(object_handles) <= 24:  # a legend of hundreds of objects says nothing
+            handles.extend(object_handles)
         ax.legend(
             handles=handles,
             loc="upper left",
@@ -212,7 +222,7 @@ def render_map(
     out_path: str | os.PathLike[str],
     *,
     trajectory: TrajectoryLike | None = None,
-    book_places: Mapping[str, str | None] | None = None,
+    object_places: Mapping[str, str | None] | None = None,
     title: str | None = None,
 ) -> Path:
     """Draw the map to a PNG (or an SVG if `out_path` ends with .svg), written atomically."""
@@ -225,7 +235,7 @@ def render_map(
     fig = Figure(figsize=(fig_width_in, fig_width_in * (height_m + 1.3) / (width_m + 3.5)))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    draw_map(ax, scenario, trajectory=trajectory, book_places=book_places)
+    draw_map(ax, scenario, trajectory=trajectory, object_places=object_places)
     ax.set_title(title if title is not None else f"{scenario.name}: map")
     fig.tight_layout()
 
