@@ -55,7 +55,7 @@ def map_command(
         ),
     ] = None,
 ) -> None:
-    """Draw the scenario's map: walls, shelves, tables, books and the start pose."""
+    """Draw the scenario's map: walls, places, objects and the start pose."""
     if out is not None and out.suffix.lower() not in IMAGE_SUFFIXES:
         raise typer.BadParameter(
             f"expected a {' or '.join(IMAGE_SUFFIXES)} file, got {out}", param_hint="--out"
@@ -70,6 +70,30 @@ def map_command(
     typer.echo(f"wrote {written}")
 
 
+def migrate(
+    old: Annotated[Path, typer.Argument(help="A version 1 scenario file.", show_default=False)],
+    new: Annotated[Path, typer.Argument(help="Where to write version 2.", show_default=False)],
+) -> None:
+    """Convert a version 1 (library-only) scenario file to version 2, and check the result."""
+    from activeobs.core.atomic import write_text_atomic
+    from activeobs.core.errors import ScenarioError
+    from activeobs.scenario.loader import parse_scenario
+    from activeobs.scenario.migrate import migrate_v1
+    from activeobs.scenario.yaml_io import dump_yaml, read_yaml
+
+    with user_errors():
+        if not old.is_file():
+            raise ScenarioError(str(old), [f"{old}: no such file"])
+        document = read_yaml(old.read_text(encoding="utf-8"), str(old))
+        if not isinstance(document.data, dict):
+            raise ScenarioError(str(old), [f"{old}: expected a mapping of scenario sections"])
+        text = dump_yaml(migrate_v1(document.data, str(old)))
+        parse_scenario(text, str(new), base_dir=new.parent)  # refuse to write what fails
+        write_text_atomic(new, text)
+    typer.echo(f"wrote {new}")
+
+
 def register(app: typer.Typer) -> None:
     app.command("validate")(validate)
     app.command("map")(map_command)
+    app.command("migrate")(migrate)

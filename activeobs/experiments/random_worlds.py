@@ -40,31 +40,36 @@ from shapely.geometry import LineString, Point, Polygon, box
 
 from activeobs.scenario.checks import check_scenario
 from activeobs.scenario.schema import (
-    Book,
     Camera,
-    Durations,
     Faults,
-    Furniture,
-    FurnitureKind,
     Knowledge,
-    Limits,
+    MoverEvent,
+    Movers,
+    PlaceType,
     PriorFact,
-    ReaderEvent,
-    Readers,
     Robot,
     Room,
     Scenario,
     Scheduling,
     Side,
+    Simulation,
     StartPose,
-    StochasticReaders,
-    Task,
+    StochasticMovers,
+    Surface,
     Wall,
     World,
+    WorldObject,
 )
+from activeobs.scenario.schema import Place as Furniture
 from activeobs.world.floorplan import FloorPlan, Place
 from activeobs.world.pose import Pose2D, heading
 from activeobs.world.visibility import CameraModel
+
+SHELF, TABLE = "shelf", "table"  # the library's place types
+PLACE_TYPES = {
+    SHELF: PlaceType(slots=5, occludes=True, surface=Surface.FACE),
+    TABLE: PlaceType(slots=3, occludes=False, surface=Surface.TOP),
+}
 
 IntRange = tuple[int, int]
 FloatRange = tuple[float, float]
@@ -281,18 +286,18 @@ def _draw_layout(rng: random.Random, profile: WorldProfile) -> _Layout | None:
             _add_wall(rng, placer)
     n_shelves = rng.randint(*_scaled(profile.shelves, room, per_m2=1.0 / 18.0))
     n_tables = rng.randint(*_scaled(profile.tables, room, per_m2=1.0 / 30.0))
-    kinds = [FurnitureKind.SHELF] * n_shelves + [FurnitureKind.TABLE] * n_tables
-    counts = {FurnitureKind.SHELF: 0, FurnitureKind.TABLE: 0}
+    kinds = [SHELF] * n_shelves + [TABLE] * n_tables
+    counts = {SHELF: 0, TABLE: 0}
     for kind in kinds:
-        name = f"{kind.value}_{counts[kind] + 1}"
+        name = f"{kind}_{counts[kind] + 1}"
         item = _place_furniture(rng, placer, kind, name)
         if item is not None:
             placer.add(item)
             counts[kind] += 1
-    if counts[FurnitureKind.SHELF] < profile.shelves[0] or counts[FurnitureKind.TABLE] < 1:
+    if counts[SHELF] < profile.shelves[0] or counts[TABLE] < 1:
         return None
     # Shelves first, then tables, each numbered in the order they were placed.
-    furniture = sorted(placer.furniture, key=lambda f: f.kind is FurnitureKind.TABLE)
+    furniture = sorted(placer.furniture, key=lambda f: f.type == TABLE)
     return _Layout(room, robot, camera, tuple(placer.walls), tuple(furniture))
 
 
@@ -374,27 +379,29 @@ def _add_wall(rng: random.Random, placer: _Placer) -> None:
     placer.wall_shapes.extend(shapes)
 
 
-def _face_length_m(rng: random.Random, kind: FurnitureKind) -> tuple[float, float]:
+def _face_length_m(rng: random.Random, kind: str) -> tuple[float, float]:
     """(length along the face, depth) of a new piece of furniture."""
-    if kind is FurnitureKind.SHELF:
+    if kind == SHELF:
         return _uniform(rng, (0.8, 1.8), 0.05), _uniform(rng, (0.3, 0.5), 0.05)
     return _uniform(rng, (0.6, 1.6), 0.05), _uniform(rng, (0.6, 1.2), 0.05)
 
 
-def _slots(rng: random.Random, kind: FurnitureKind) -> int | None:
+def _slots(rng: random.Random, kind: str) -> int | None:
     """None (the default capacity) in a third of the cases."""
     if _chance(rng, 1.0 / 3.0):
         return None
-    return rng.randint(2, 7) if kind is FurnitureKind.SHELF else rng.randint(1, 4)
+    return rng.randint(2, 7) if kind == SHELF else rng.randint(1, 4)
 
 
-def _place_furniture(
-    rng: random.Random, placer: _Placer, kind: FurnitureKind, name: str
-) -> Furniture | None:
+def _capacity(item: Furniture) -> int:
+    return item.slots if item.slots is not None else PLACE_TYPES[item.type].slots
+
+
+def _place_furniture(rng: random.Random, placer: _Placer, kind: str, name: str) -> Furniture | None:
     w, h = placer.room.width_m, placer.room.height_m
     slots = _slots(rng, kind)
     along_m, depth_m = _face_length_m(rng, kind)
-    against_share = 0.75 if kind is FurnitureKind.SHELF else 0.2
+    against_share = 0.75 if kind == SHELF else 0.2
     for _ in range(_PLACEMENT_TRIES):
         mode = rng.random()
         mount: int | None = None
@@ -443,7 +450,7 @@ def _place_furniture(
             y = _r(rng.uniform(size[1] / 2.0, h - size[1] / 2.0))
         item = Furniture(
             name=name,
-            kind=kind,
+            type=kind,
             center=(_r(x), _r(y)),
             size_m=size,
             face=face,
@@ -464,10 +471,15 @@ def _observable(item: Furniture, placer: _Placer) -> bool:
     """
     probe = Scenario(
         name="probe",
-        world=World(room=placer.room, walls=tuple(placer.walls), furniture=(item,)),
+        world=World(
+            room=placer.room,
+            walls=tuple(placer.walls),
+            place_types=PLACE_TYPES,
+            places=(item,),
+        ),
         robot=placer.robot,
         camera=placer.camera,
-        books=(),
+        objects=(),
         tasks=(),
     )
     floorplan = FloorPlan.from_scenario(probe)
@@ -563,6 +575,17 @@ def _viewpoint_offsets_m(
 
 
 @dataclass(frozen=True)
+class _Durations:
+    """The nominal durations drawn for a layout, before they become the behaviors'."""
+
+    scan_s: float
+    fetch_s: float
+    fetch_failed_s: float
+    place_s: float
+    jitter_fraction: float
+
+
+@dataclass(frozen=True)
 class _Legs:
     """The longest drive to a shelf and to a table from any place or the start, in seconds."""
 
@@ -581,25 +604,32 @@ def _legs(
     if not np.isfinite(free.distance_m).all():
         return None
     turn_s = 1.5 * math.pi / robot.angular_speed_radps
-    longest = {FurnitureKind.SHELF: 0.0, FurnitureKind.TABLE: 0.0}
+    longest = {SHELF: 0.0, TABLE: 0.0}
     for index, place in enumerate(floorplan.places.values()):
         # Column index + 1: source 0 is the start pose.
         drive_m = float(free.distance_m[:, index + 1].max())
         travel_s = drive_m / robot.linear_speed_mps + turn_s
-        longest[place.kind] = max(longest[place.kind], travel_s)
+        longest[place.type] = max(longest[place.type], travel_s)
     back_m = max(offsets_m.values())
     reposition_s = 0.0
     if back_m > 0.0:
         reposition_s = 2.0 * math.pi / robot.angular_speed_radps + back_m / robot.linear_speed_mps
-    return _Legs(longest[FurnitureKind.SHELF], longest[FurnitureKind.TABLE], reposition_s)
+    return _Legs(longest[SHELF], longest[TABLE], reposition_s)
 
 
 def _populate(
     rng: random.Random, profile: WorldProfile, layout: _Layout, seed: int
 ) -> Scenario | None:
-    world = World(room=layout.room, walls=layout.walls, furniture=layout.furniture)
+    world = World(
+        room=layout.room, walls=layout.walls, place_types=PLACE_TYPES, places=layout.furniture
+    )
     skeleton = Scenario(
-        name="skeleton", world=world, robot=layout.robot, camera=layout.camera, books=(), tasks=()
+        name="skeleton",
+        world=world,
+        robot=layout.robot,
+        camera=layout.camera,
+        objects=(),
+        tasks=(),
     )
     floorplan = FloorPlan.from_scenario(skeleton)
     free = _FreeSpace(floorplan, layout.robot.radius_m)
@@ -609,10 +639,10 @@ def _populate(
     legs = _legs(floorplan, free, layout.robot, offsets_m)
     if legs is None:
         return None
-    shelves = [f for f in layout.furniture if f.kind is FurnitureKind.SHELF]
-    tables = [f for f in layout.furniture if f.kind is FurnitureKind.TABLE]
+    shelves = [f for f in layout.furniture if f.type == SHELF]
+    tables = [f for f in layout.furniture if f.type == TABLE]
     books, tasks, events = _books_and_tasks(rng, profile, shelves, tables)
-    durations = Durations(
+    durations = _Durations(
         scan_s=_uniform(rng, (4.0, 10.0), 0.5),
         fetch_s=_uniform(rng, (15.0, 30.0), 0.5),
         fetch_failed_s=_uniform(rng, (10.0, 15.0), 0.5),
@@ -625,7 +655,7 @@ def _populate(
     )
     limits = _limits(rng, profile, durations, legs, n_shelves=len(shelves))
     knowledge = _knowledge(rng, profile, books, shelves)
-    readers = _readers(rng, profile, events, shelves)
+    movers = _movers(rng, profile, events, shelves)
     search_order: tuple[str, ...] = ()
     if _chance(rng, 0.4):
         search_order = tuple(rng.sample([s.name for s in shelves], len(shelves)))
@@ -649,12 +679,22 @@ def _populate(
         world=world,
         robot=layout.robot,
         camera=layout.camera,
-        durations=durations,
+        domain="library",
+        durations_s={
+            "fetch": durations.fetch_s,
+            "place": durations.place_s,
+            "search": durations.scan_s,
+            "verify": durations.scan_s,
+        },
+        limits_s=limits,
+        simulation=Simulation(
+            jitter_fraction=durations.jitter_fraction,
+            absent_attempt_s=durations.fetch_failed_s,
+        ),
         faults=faults,
-        limits=limits,
-        books=books,
+        objects=books,
         knowledge=knowledge,
-        readers=readers,
+        movers=movers,
         tasks=tasks,
         search_order=search_order,
         scheduling=scheduling,
@@ -666,30 +706,30 @@ def _books_and_tasks(
     profile: WorldProfile,
     shelves: Sequence[Furniture],
     tables: Sequence[Furniture],
-) -> tuple[tuple[Book, ...], tuple[Task, ...], list[ReaderEvent]]:
+) -> tuple[tuple[WorldObject, ...], tuple[str, ...], list[MoverEvent]]:
     """Books at t = 0, their tasks, and the readers' scripted moves (at t = 0 and later).
 
     Capacity is respected throughout: at t = 0 no place holds more books than its slots, and
     no table is asked to receive more books than it has slots left after everything that lies
     there or that readers bring there. Readers move books onto shelves only.
     """
-    free = {f.name: f.capacity for f in (*shelves, *tables)}
-    shelf_room = sum(f.capacity for f in shelves)
+    free = {f.name: _capacity(f) for f in (*shelves, *tables)}
+    shelf_room = sum(_capacity(f) for f in shelves)
     low, high = profile.books
     # Keep a free slot on the shelves so that readers can move books.
     n_books = rng.randint(min(low, shelf_room - 1), max(1, min(high, shelf_room - 1)))
     n_distractors = rng.randint(0, min(profile.max_distractors, n_books - 1))
-    table_room = sum(f.capacity for f in tables)
+    table_room = sum(_capacity(f) for f in tables)
     n_tasks = min(n_books - n_distractors, table_room)
     marker_ids = rng.sample(range(1, 250), n_books)
     places: dict[str, str] = {}
-    tasks: list[Task] = []
+    tasks: list[str] = []
     for index in range(n_books):
         name = f"book_{index + 1}"
         if index < n_tasks:
             table = rng.choice([t.name for t in tables if free[t.name] > 0])
             free[table] -= 1
-            tasks.append(Task(book=name, to=table))
+            tasks.append(f"on({name}, {table})")
             options = [s.name for s in shelves if free[s.name] > 0]
         else:
             options = [f.name for f in (*shelves, *tables) if free[f.name] > 0]
@@ -699,12 +739,12 @@ def _books_and_tasks(
         free[place] -= 1
         places[name] = place
     books = tuple(
-        Book(name=name, marker_id=marker_ids[i], place=place)
+        WorldObject(name=name, type="book", marker_id=marker_ids[i], at=place)
         for i, (name, place) in enumerate(places.items())
     )
     rng.shuffle(tasks)
     # Readers: some books moved before the run, a few moves during it.
-    events: list[ReaderEvent] = []
+    events: list[MoverEvent] = []
     where = dict(places)
     shelf_names = [s.name for s in shelves]
     move_share = rng.uniform(0.0, 0.6)
@@ -717,7 +757,7 @@ def _books_and_tasks(
         if not destinations:
             continue
         to_place = rng.choice(destinations)
-        events.append(ReaderEvent(t_s=t_s, book=book, from_place=where[book], to_place=to_place))
+        events.append(MoverEvent(t_s=t_s, object=book, from_place=where[book], to_place=to_place))
         free[where[book]] += 1
         free[to_place] -= 1
         where[book] = to_place
@@ -727,11 +767,11 @@ def _books_and_tasks(
 def _limits(
     rng: random.Random,
     profile: WorldProfile,
-    durations: Durations,
+    durations: _Durations,
     legs: _Legs,
     *,
     n_shelves: int,
-) -> Limits:
+) -> dict[str, float | None]:
     """Tight limits leave little slack above the longest drive or nominal duration; loose ones
     two to four times that, or none. Never below what the behavior needs unhindered."""
     slow = 1.0 + durations.jitter_fraction
@@ -745,16 +785,17 @@ def _limits(
 
     tight = _chance(rng, profile.tight_limits_share)
     tour_s = n_shelves * (legs.to_shelf_s + durations.scan_s)
-    return Limits(
-        goto_shelf_s=limit(legs.to_shelf_s + 1.0, tight),
-        goto_table_s=limit(legs.to_table_s + 1.0, tight),
-        fetch_s=limit(durations.fetch_s * slow, tight),
-        place_s=limit(durations.place_s * slow, tight),
+    limits = {
+        "goto_shelf": limit(legs.to_shelf_s + 1.0, tight),
+        "goto_table": limit(legs.to_table_s + 1.0, tight),
+        "fetch": limit(durations.fetch_s * slow, tight),
+        "place": limit(durations.place_s * slow, tight),
         # A verify drives to a viewpoint near the place first: a few seconds on top of the
         # scan, or what moving off the access pose to a covering pose takes, if more.
-        verify_s=limit(durations.scan_s * slow + max(6.0, legs.reposition_s), tight),
-        search_s=None if _chance(rng, 0.7) else _ceil(tour_s * rng.uniform(1.0, 2.0)),
-    )
+        "verify": limit(durations.scan_s * slow + max(6.0, legs.reposition_s), tight),
+    }
+    limits["search"] = None if _chance(rng, 0.7) else _ceil(tour_s * rng.uniform(1.0, 2.0))
+    return limits
 
 
 def _ceil(value_s: float, step_s: float = 0.5) -> float:
@@ -762,7 +803,10 @@ def _ceil(value_s: float, step_s: float = 0.5) -> float:
 
 
 def _knowledge(
-    rng: random.Random, profile: WorldProfile, books: Sequence[Book], shelves: Sequence[Furniture]
+    rng: random.Random,
+    profile: WorldProfile,
+    books: Sequence[WorldObject],
+    shelves: Sequence[Furniture],
 ) -> Knowledge:
     half_life_s = _uniform(rng, (300.0, 1800.0), 10.0)
     threshold = _uniform(rng, (0.4, 0.8), 0.05)
@@ -772,17 +816,16 @@ def _knowledge(
         for book in books:
             if not _chance(rng, known_share):
                 continue
-            place = book.place
+            place = book.at
             if _chance(rng, 0.15):  # wrong on purpose, whatever the readers do
-                others = [s.name for s in shelves if s.name != book.place]
+                others = [s.name for s in shelves if s.name != book.at]
                 place = rng.choice(others) if others else place
             age_s = rng.choice((0.0, _uniform(rng, (0.0, 600.0), 1.0)))
             if _chance(rng, 0.4):
                 age_s = _uniform(rng, (600.0, 3600.0), 1.0)
             prior.append(
                 PriorFact(
-                    book=book.name,
-                    place=place,
+                    fact=f"on({book.name}, {place})",
                     confidence=_uniform(rng, (0.3, 1.0)),
                     age_s=age_s,
                 )
@@ -796,25 +839,25 @@ def _knowledge(
     )
 
 
-def _readers(
+def _movers(
     rng: random.Random,
     profile: WorldProfile,
-    events: Sequence[ReaderEvent],
+    events: Sequence[MoverEvent],
     shelves: Sequence[Furniture],
-) -> Readers:
-    stochastic = StochasticReaders()
+) -> Movers:
+    stochastic = StochasticMovers()
     if _chance(rng, profile.stochastic_share):
         names = [s.name for s in shelves]
         places: tuple[str, ...] = ()
         if len(names) > 2 and _chance(rng, 0.4):
             places = tuple(sorted(rng.sample(names, rng.randint(2, len(names) - 1))))
         until_s = None if _chance(rng, 0.5) else _uniform(rng, (300.0, 1800.0), 10.0)
-        stochastic = StochasticReaders(
+        stochastic = StochasticMovers(
             rate_per_s=_r(rng.uniform(1.0 / 900.0, 1.0 / 120.0), 0.0001),
             places=places,
             until_s=until_s,
         )
-    return Readers(
+    return Movers(
         events=tuple(events),
         stochastic=stochastic,
         spare_delivered=_chance(rng, 0.5),

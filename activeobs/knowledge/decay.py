@@ -1,9 +1,9 @@
 """How the confidence in an observed fact decays with its age.
 
-Objects are moved and people walk, so what the robot saw is less and less likely to still hold. A decay model
-maps (initial confidence, age) to a confidence, per predicate. It is pluggable: anything with
-these two methods works, as long as confidence stays in [0, 1], never increases with age and
-equals the initial confidence at age 0 (negative ages count as 0).
+Objects are moved and people walk, so what the robot saw is less and less likely to still
+hold. A decay model maps (initial confidence, age) to a confidence, per predicate. It is
+pluggable: anything with these two methods works, as long as confidence stays in [0, 1], never
+increases with age and equals the initial confidence at age 0 (negative ages count as 0).
 """
 
 from __future__ import annotations
