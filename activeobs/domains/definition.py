@@ -403,7 +403,7 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
                 problems.append(
                     f"task_behaviors.{name}.cost: no function ({entry.cost}) without parameters"
                 )
-    if uses_travel:
+    if uses_travel and template.quality_metrics:  # without action costs, trips cost nothing
         travel = functions.get(behaviors.costs.travel)
         if travel is None or len(travel.signature) != 2:
             problems.append(

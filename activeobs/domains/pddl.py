@@ -272,6 +272,8 @@ class PddlDomain(Domain):
                 units = _cost_units(spec.name, spec.nominal_duration_s or 0.0, self._units_per_s)
                 problem.set_initial_value(problem.fluent(spec.cost_function)(), units)
 
+        if not self.definition.has_action_costs:
+            return problem, ()  # a plan that pays for nothing needs no travel times
         pairs = self.trips(state, [p for p in places if p != self._here], state.goals)
         real = [(stand_ins.get(a, a), stand_ins.get(b, b)) for a, b in pairs]
         asked = sorted({(a, b) for a, b in real if a != b})

@@ -41,7 +41,7 @@ class RunMetrics(msgspec.Struct, frozen=True):
     steps: tuple[StepTime, ...]
     reason: str
     outcome: str = "succeeded"  # an activeobs.runtime.outcome.Outcome value
-    # Delivered, then moved off the destination by a reader: not where the task put it at the end.
+    # Done, then moved off its destination by someone else: not where its goal put it at the end.
     undone: tuple[str, ...] = ()
 
 
@@ -160,7 +160,8 @@ def compute_metrics(
         )
     )
     if undone:
-        reason += f"; at the end {', '.join(undone)} had been moved off its destination"
+        where = "its destination" if len(undone) == 1 else "their destinations"
+        reason += f"; at the end {', '.join(undone)} had been moved off {where}"
     counts = Counter(o.name for o in observations)
     plans = sum(1 for r in records if r["msg"].get("type") == "task_sequence")
     finished = next((r["msg"] for r in records if r["msg"].get("type") == "run_finished"), None)

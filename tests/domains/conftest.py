@@ -4,25 +4,27 @@ from __future__ import annotations
 
 import pytest
 
+from activeobs.domain.interface import Travel
 from activeobs.domains.definition import DomainDefinition
-from activeobs.domains.library import LibraryDomain, TravelCost, library_domain_dir
 from activeobs.domains.library.synthetic import straight_line_travel
+from activeobs.domains.pddl import PddlDomain
+from activeobs.domains.registry import domain_folder, make_domain
 from activeobs.planning import FastDownwardPlanner
 from activeobs.scenario import Scenario
 
 
 @pytest.fixture(scope="session")
 def definition() -> DomainDefinition:
-    return DomainDefinition.load(library_domain_dir())
+    return DomainDefinition.load(domain_folder("library"))
 
 
 @pytest.fixture(scope="session")
-def library(definition: DomainDefinition, library_scenario: Scenario) -> LibraryDomain:
-    return LibraryDomain(definition, library_scenario)
+def library(library_scenario: Scenario) -> PddlDomain:
+    return make_domain(library_scenario)
 
 
 @pytest.fixture(scope="session")
-def travel(library_scenario: Scenario) -> TravelCost:
+def travel(library_scenario: Scenario) -> Travel:
     return straight_line_travel(library_scenario)
 
 

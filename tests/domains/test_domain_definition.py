@@ -10,15 +10,14 @@ import pytest
 from unified_planning.model import Object
 
 from activeobs.domains import DomainDefinition, DomainError
-from activeobs.domains.library import library_domain_dir
+from activeobs.domains.registry import domain_folder
 from activeobs.planning import FastDownwardPlanner, PlanStatus
-from activeobs.scenario import Scenario
 
 
 def copy_library(tmp_path: Path) -> Path:
     target = tmp_path / "library"
     shutil.copytree(
-        library_domain_dir(), target, ignore=shutil.ignore_patterns("*.py", "__pycache__")
+        domain_folder("library"), target, ignore=shutil.ignore_patterns("*.py", "__pycache__")
     )
     return target
 
@@ -39,7 +38,10 @@ def test_the_library_loads(definition: DomainDefinition) -> None:
         "place",
     ]
     # YAML 1.2 scalars: the predicate `on` written bare stays a string.
-    assert definition.behaviors.task_behaviors["fetch"].observable == ("on",)
+    assert list(definition.behaviors.observables) == ["on"]
+    assert definition.observables["on"].object_type == "book"
+    assert definition.observables["on"].place_type == "furniture"
+    assert definition.is_a("shelf", "furniture") and not definition.is_a("book", "furniture")
 
 
 def test_new_problems_are_independent(definition: DomainDefinition) -> None:
@@ -54,28 +56,31 @@ def test_new_problems_are_independent(definition: DomainDefinition) -> None:
     ("old", "new", "message"),
     [
         ("  place:\n    skill: place", "  drop:\n    skill: place", "action place has no entry"),
-        ("target: p\n", "target: shelf\n", "no parameter ?shelf"),
-        ("duration: fetch_s", "duration: fetch_seconds", "no field fetch_seconds"),
-        ("limit: place_s", "limit: place_limit_s", "no field place_limit_s"),
-        ("observable: [on]", "observable: [under]", "no predicate under"),
-        ("serves: [fetch]", "serves: [grab]", "no action grab"),
+        ("    target: p\n", "    target: shelf\n", "no parameter ?shelf"),
+        ("skill: pick", "skill: grab", "unknown skill 'grab'"),
+        ("args: {object: b, place: p}", "args: {object: b}", "pick needs place"),
+        ("args: {object: b, place: t}", "args: {object: b, place: t, x: b}", "no argument 'x'"),
+        ("cost: fetch-cost", "cost: fetch-price", "no function (fetch-price)"),
+        ("on: {object: b, place: p}", "under: {object: b, place: p}", "no predicate under"),
+        ("on: {object: b, place: p}", "on: {object: p, place: b}", "its first parameter ?b"),
+        ("at: robot-at", "at: robot-in", "no predicate robot-in"),
+        ("here: here", "here: there", "no constant there"),
+        ('initial: ["hand-empty()"]', 'initial: ["hands-empty()"]', "no predicate hands-empty"),
         (
-            "travel: [from, to]\n    limit: goto_table_s",
-            "travel: [from, to]\n    duration: place_s\n    limit: goto_table_s",
+            "    travel: [from, to]\n    limit_s: 70.0\n  goto_table",
+            "    travel: [from, to]\n    duration_s: 3.0\n    limit_s: 70.0\n  goto_table",
             "exactly one",
         ),
-        ("  verify:\n    target: on", "  verify:\n    target: seen", "no predicate seen"),
-        (
-            "skill: scan\n    duration: scan_s\n    limit: verify_s",
-            "skill: scan\n    limit: verify_s",
-            "duration",
-        ),
+        ("  verify:\n    duration_s", "  verify:\n    targets: [seen]\n    duration_s", "seen"),
+        ("  search:\n    duration_s: 8.0\n", "  search:\n", "duration_s"),
     ],
 )
 def test_mistakes_in_behaviors_yaml_are_reported(
     tmp_path: Path, old: str, new: str, message: str
 ) -> None:
     directory = copy_library(tmp_path)
+    # Without the plugin line, the folder is a plain PddlDomain (no module of the package).
+    edit(directory / "behaviors.yaml", "plugin: activeobs.domains.library.domain:LibraryDomain", "")
     edit(directory / "behaviors.yaml", old, new)
     with pytest.raises(DomainError, match=re.escape(message)) as caught:
         DomainDefinition.load(directory)
@@ -104,6 +109,7 @@ HOSPITAL_PDDL = """
 (define (domain hospital)
   (:requirements :strips :typing)
   (:types room medicine)
+  (:constants pharmacy - room)
   (:predicates (robot-in ?r - room) (stored ?m - medicine ?r - room) (carrying ?m - medicine)
                (delivered ?m - medicine ?r - room))
   (:action move :parameters (?from ?to - room)
@@ -118,36 +124,41 @@ HOSPITAL_PDDL = """
 """
 
 HOSPITAL_YAML = """
+robot: {at: robot-in, here: pharmacy}
+observables:
+  stored: {object: m, place: r}
 task_behaviors:
-  move: {skill: navigate, target: to, travel: [from, to], limit: goto_shelf_s, serves: [pick]}
-  pick: {skill: fetch, target: r, duration: fetch_s, limit: fetch_s, observable: [stored]}
-  hand-over: {skill: place, target: r, duration: place_s}
+  move: {skill: navigate, target: to, travel: [from, to], limit_s: 70}
+  pick: {skill: pick, target: r, args: {object: m, place: r}, duration_s: 20, limit_s: 60}
+  hand-over: {skill: place, target: r, args: {object: m, place: r}, duration_s: 10}
 observation_behaviors:
-  search: {target: stored, skill: scan, duration: scan_s, trigger: t, result: r}
+  search: {duration_s: 8, trigger: t, result: r}
 """
 
 
 def test_another_domain_without_costs_loads_and_plans(
-    tmp_path: Path, library_scenario: Scenario
+    tmp_path: Path,
 ) -> None:
     (tmp_path / "domain.pddl").write_text(HOSPITAL_PDDL)
     (tmp_path / "behaviors.yaml").write_text(HOSPITAL_YAML)
     hospital = DomainDefinition.load(tmp_path)
     assert (hospital.name, hospital.has_action_costs) == ("hospital", False)
-    specs = hospital.task_specs(library_scenario)
+    specs = hospital.task_specs({"pick": 30.0}, {"hand-over": 25.0})
     assert specs["pick"].observable_preconditions(("insulin", "pharmacy")) == (
         specs["pick"].preconditions[1].ground({"?m": "insulin", "?r": "pharmacy"}),
     )
-    assert specs["hand-over"].max_duration_s is None
+    # A scenario's durations and limits override the file's, by behavior name.
+    assert (specs["pick"].nominal_duration_s, specs["pick"].max_duration_s) == (30.0, 60.0)
+    assert (specs["hand-over"].nominal_duration_s, specs["hand-over"].max_duration_s) == (
+        10.0,
+        25.0,
+    )
 
     problem = hospital.new_problem("ward")
     room, medicine = problem.user_type("room"), problem.user_type("medicine")
-    pharmacy, ward, insulin = (
-        Object("pharmacy", room),
-        Object("ward", room),
-        Object("insulin", medicine),
-    )
-    problem.add_objects([pharmacy, ward, insulin])
+    pharmacy = problem.object("pharmacy")
+    ward, insulin = Object("ward", room), Object("insulin", medicine)
+    problem.add_objects([ward, insulin])
     problem.set_initial_value(problem.fluent("robot-in")(ward), True)
     problem.set_initial_value(problem.fluent("stored")(insulin, pharmacy), True)
     problem.add_goal(problem.fluent("delivered")(insulin, ward))

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from activeobs.domains.library import HERE
-from activeobs.domains.library.synthetic import straight_line_travel, synthetic_library
+from activeobs.domain.facts import Fact
+from activeobs.domains.library.synthetic import HERE, straight_line_travel, synthetic_library
 from activeobs.scenario import check_scenario
 
 
@@ -15,9 +15,10 @@ from activeobs.scenario import check_scenario
 def test_synthetic_libraries_are_valid_scenarios(n_books: int) -> None:
     scenario = synthetic_library(n_books, seed=4)
     assert check_scenario(scenario) == []
-    assert len(scenario.books) == len(scenario.tasks) == len(scenario.knowledge.prior) == n_books
-    assert {b.place for b in scenario.books} <= set(scenario.shelves())
-    assert {t.to for t in scenario.tasks} <= set(scenario.tables())
+    assert len(scenario.objects) == len(scenario.tasks) == len(scenario.knowledge.prior) == n_books
+    types = {p.name: p.type for p in scenario.world.places}
+    assert {types[o.at] for o in scenario.objects} == {"shelf"}
+    assert {types[Fact.parse(t).args[1]] for t in scenario.tasks} == {"table"}
 
 
 def test_same_arguments_same_library() -> None:
@@ -35,8 +36,9 @@ def test_at_least_one_book() -> None:
 def test_straight_line_travel_is_a_metric(seed: int, data: st.DataObject) -> None:
     scenario = synthetic_library(6, seed=seed)
     travel = straight_line_travel(scenario)
-    names = st.sampled_from([HERE, *scenario.shelves(), *scenario.tables()])
+    names = st.sampled_from([HERE, *scenario.place_names()])
     a, b, c = data.draw(names), data.draw(names), data.draw(names)
-    assert travel(a, a) == 0.0
-    assert travel(a, b) == pytest.approx(travel(b, a))
-    assert travel(a, c) <= travel(a, b) + travel(b, c) + 1e-9
+    ab, ba, ac, bc, aa = travel([(a, b), (b, a), (a, c), (b, c), (a, a)])
+    assert aa == 0.0
+    assert ab == pytest.approx(ba)
+    assert ac <= ab + bc + 1e-9
