@@ -80,6 +80,7 @@ class TaskDecisionAgent(Agent):
         self._travel = travel
         self._timeout_s = planner_timeout_s
         self._tasks: dict[str, Fact] = {domain.task_object(g): g for g in tasks}
+        self._goal_of = dict(self._tasks)  # every task's goal, given up or not
         # Every object a goal is about names its task: the patient of a delivery too.
         self._task_of_object: dict[str, str] = {}
         for task, goal in self._tasks.items():
@@ -93,7 +94,6 @@ class TaskDecisionAgent(Agent):
         # without the robot achieving it: not planned for while the belief lasts.
         self._seen_done: set[str] = set()
         self._self: set[Fact] = set(domain.initial_robot_facts())  # the robot's own facts
-        self._picked_from: dict[str, str] = {}
         self._at: str = domain.here
         self._pose = start_pose
         self._running: StepStatus | None = None
@@ -201,10 +201,6 @@ class TaskDecisionAgent(Agent):
 
     def _apply_success(self, step: TaskStep) -> None:
         added, deleted = self._domain.effects(step)
-        for fact in deleted:
-            locator = self._observed.get(fact.predicate)
-            if locator is not None:
-                self._picked_from[locator.object_of(fact)] = locator.place_of(fact)
         self._self, self._at = self._projected(step, self._self, self._at)
         for task, goal in list(self._tasks.items()):
             if goal in added:
@@ -372,14 +368,21 @@ class TaskDecisionAgent(Agent):
         return None if locator is None else locator.place_of(goal)
 
     def _park_place(self, obj: str) -> str | None:
-        """Where a held object goes when it cannot go to its destination: where it came from,
-        or the nearest place that can hold it and was not found full."""
-        origin = self._picked_from.get(obj)
-        destination = self._destination(self._tasks[obj]) if obj in self._tasks else None
-        if origin is not None and not self._full[origin] and origin != destination:
-            return origin
+        """Where a held object goes when it cannot go to its destination: the nearest other
+        place of the destination's type (where the robot can put things down, as it was going
+        to) that was not found full."""
+        goal = self._goal_of.get(self._task_of_object.get(obj, obj))
+        destination = self._destination(goal) if goal is not None else None
+        kind = self._domain.place_type(destination) if destination is not None else None
         tiers = self._domain.search_places(obj, None)
-        places = [p for tier in tiers for p in tier if not self._full[p] and p != destination]
+        places = [
+            p
+            for tier in tiers
+            for p in tier
+            if not self._full[p]
+            and p != destination
+            and (kind is None or self._domain.place_type(p) == kind)
+        ]
         if not places:
             return None
         pairs = [(self._domain.here, p) for p in places]

@@ -93,6 +93,10 @@ class Domain(ABC):
         """The observable predicate that says where `obj` is; None for what is not located."""
 
     @abstractmethod
+    def place_type(self, place: str) -> str | None:
+        """The type of a place (None for what is not a place)."""
+
+    @abstractmethod
     def initial_robot_facts(self) -> tuple[Fact, ...]:
         """The robot's own facts at the start of a run (not observed: it knows them)."""
 

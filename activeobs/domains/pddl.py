@@ -94,6 +94,9 @@ class PddlDomain(Domain):
         type_name = self.object_types.get(obj)
         return None if type_name is None else self._locators.get(type_name)
 
+    def place_type(self, place: str) -> str | None:
+        return self.place_types.get(place)
+
     def initial_robot_facts(self) -> tuple[Fact, ...]:
         return self.definition.initial_robot_facts()
 

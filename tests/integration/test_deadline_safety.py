@@ -39,21 +39,16 @@ def test_suspended_task_behaviors_end_within_their_limit(
     s = library_scenario
     variant = s.model_copy(
         update={
-            "limits": s.limits.model_copy(
-                update={"goto_shelf_s": nav_limit_s, "goto_table_s": nav_limit_s}
-            ),
+            "limits_s": {**s.limits_s, "goto_shelf": nav_limit_s, "goto_table": nav_limit_s},
             "scheduling": s.scheduling.model_copy(
                 update={"safety_margin_s": margin_s, "max_detour_s": max_detour_s}
             ),
-            "durations": s.durations.model_copy(
-                update={"scan_s": scan_s, "jitter_fraction": jitter}
-            ),
+            "durations_s": {**s.durations_s, "search": scan_s, "verify": scan_s},
+            "simulation": s.simulation.model_copy(update={"jitter_fraction": jitter}),
         }
     )
     context = RunContext(
-        variant,
-        services=library_context.services.with_scan_s(scan_s),
-        planner=library_context.planner,
+        variant, services=library_context.services, planner=library_context.planner
     )
     run = run_scenario(variant, "active", seed=seed, context=context)
     events = behavior_events(run.trace)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from activeobs.experiments.run import RunContext, run_scenario
-from activeobs.scenario.schema import Readers, Scenario, StochasticReaders
+from activeobs.scenario.schema import Movers, Scenario, StochasticMovers
 
 
 def test_same_seed_same_trace_and_event_log(
@@ -17,14 +17,14 @@ def test_same_seed_same_trace_and_event_log(
     assert first.metrics == second.metrics
 
 
-def test_different_seed_with_stochastic_readers_differs(
+def test_different_seed_with_stochastic_movers_differs(
     library_scenario: Scenario, library_context: RunContext
 ) -> None:
     noisy = library_scenario.model_copy(
         update={
-            "readers": Readers(
-                events=library_scenario.readers.events,
-                stochastic=StochasticReaders(rate_per_s=0.02),
+            "movers": Movers(
+                events=library_scenario.movers.events,
+                stochastic=StochasticMovers(rate_per_s=0.02),
             )
         }
     )

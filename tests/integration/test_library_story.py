@@ -42,7 +42,7 @@ def test_verify_of_book_2_runs_and_fails_on_the_way_to_table_4(active_run: RunAr
     leg_start, leg_end, _ = _interval(events, "goto_table", ("shelf_1", "table_4"))
     v_start, v_end, v_result = _interval(events, "verify", ("on(book_2, shelf_2)",))
     assert leg_start < v_start < v_end < leg_end
-    assert "book_2 not on shelf_2" in v_result["reason"]
+    assert "book_2 not at shelf_2" in v_result["reason"]
     # The navigation was suspended for it, and resumed after it.
     suspends = [e for e in events if e["name"] == "goto_table" and e["event"] == "suspend"]
     assert any(abs(e["t_s"] - v_start) < 1e-6 for e in suspends)
@@ -53,7 +53,7 @@ def test_search_finds_book_2_on_shelf_3_before_table_4(active_run: RunArtifacts)
     _, leg_end, _ = _interval(events, "goto_table", ("shelf_1", "table_4"))
     _, s_end, s_result = _interval(events, "search", ("on(book_2, ?)",))
     assert s_end < leg_end
-    assert s_result["reason"] == "book_2 seen on shelf_3"
+    assert s_result["reason"] == "book_2 seen at shelf_3"
 
 
 def test_fetch_of_book_2_goes_straight_to_shelf_3(active_run: RunArtifacts) -> None:

@@ -13,7 +13,7 @@ import pytest
 from activeobs.experiments.run import RunArtifacts, RunContext, run_scenario
 from activeobs.runtime.outcome import Outcome
 from activeobs.scenario.checks import check_scenario
-from activeobs.scenario.schema import Book, Furniture, FurnitureKind, ReaderEvent, Scenario
+from activeobs.scenario.schema import MoverEvent, Place, Scenario, WorldObject
 from tests.integration.conftest import behavior_events, trace_records
 
 SCHEMES = ("active", "reactive", "accompanying", "oracle")
@@ -67,13 +67,13 @@ def test_a_book_lost_again_after_it_was_found_is_searched_for_again(
 
 
 def _wide_shelves(scenario: Scenario) -> Scenario:
-    def widened(f: Furniture) -> Furniture:
-        if f.kind is not FurnitureKind.SHELF:
+    def widened(f: Place) -> Place:
+        if f.type != "shelf":
             return f
         x, y = f.size_m
         return changed(f, size_m=(x, 2.0) if y > x else (2.0, y))
 
-    world = changed(scenario.world, furniture=tuple(widened(f) for f in scenario.world.furniture))
+    world = changed(scenario.world, places=tuple(widened(f) for f in scenario.world.places))
     return valid(changed(scenario, world=world))
 
 
@@ -102,10 +102,10 @@ def test_active_without_detours_still_delivers(library_scenario: Scenario) -> No
 
 def test_books_on_tables_are_fetched_by_every_scheme(library_scenario: Scenario) -> None:
     books = tuple(
-        changed(b, place="table_1") if b.name == "book_3" else b for b in library_scenario.books
+        changed(b, at="table_1") if b.name == "book_3" else b for b in library_scenario.objects
     )
-    readers = changed(library_scenario.readers, events=library_scenario.readers.events[:1])
-    scenario = valid(changed(library_scenario, books=books, readers=readers))
+    movers = changed(library_scenario.movers, events=library_scenario.movers.events[:1])
+    scenario = valid(changed(library_scenario, objects=books, movers=movers))
     for artifacts in runs(scenario).values():
         assert_all_delivered(artifacts)
         fetched = [
@@ -116,25 +116,23 @@ def test_books_on_tables_are_fetched_by_every_scheme(library_scenario: Scenario)
         assert ["book_3", "table_1"] in fetched
 
 
-def _one_slot_table_4(scenario: Scenario, *extra: Book, filler: str) -> Scenario:
+def _one_slot_table_4(scenario: Scenario, *extra: WorldObject, filler: str) -> Scenario:
     """table_4 (book_1's destination) has one slot, and a reader fills it at t = 5."""
-    furniture = tuple(
-        changed(f, slots=1) if f.name == "table_4" else f for f in scenario.world.furniture
-    )
-    books = (*scenario.books, *extra)
-    source = next(b.place for b in books if b.name == filler)
+    places = tuple(changed(f, slots=1) if f.name == "table_4" else f for f in scenario.world.places)
+    books = (*scenario.objects, *extra)
+    source = next(b.at for b in books if b.name == filler)
     if filler == "book_3":
         source = "shelf_3"
     events = (
-        scenario.readers.events[0],
-        ReaderEvent(t_s=5.0, book=filler, from_place=source, to_place="table_4"),
+        scenario.movers.events[0],
+        MoverEvent(t_s=5.0, object=filler, from_place=source, to_place="table_4"),
     )
     return valid(
         changed(
             scenario,
-            world=changed(scenario.world, furniture=furniture),
-            books=books,
-            readers=changed(scenario.readers, events=events),
+            world=changed(scenario.world, places=places),
+            objects=books,
+            movers=changed(scenario.movers, events=events),
         )
     )
 
@@ -156,7 +154,7 @@ def test_a_destination_filled_for_a_while_is_delivered_to_later(library_scenario
 
 def test_a_destination_full_for_good_is_an_explained_give_up(library_scenario: Scenario) -> None:
     # A book no task moves fills table_4 for the rest of the run.
-    spare = Book(name="book_9", marker_id=9, place="shelf_4")
+    spare = WorldObject(name="book_9", type="book", marker_id=9, at="shelf_4")
     scenario = _one_slot_table_4(library_scenario, spare, filler="book_9")
     for scheme, artifacts in runs(scenario, ("active", "reactive", "accompanying")).items():
         m = artifacts.metrics
@@ -199,15 +197,15 @@ def test_readers_leave_delivered_books_alone_unless_told_otherwise(
     library_scenario: Scenario,
 ) -> None:
     # book_1 reaches table_4 at about 100 s; a reader tries to take it at 200 s.
-    take = ReaderEvent(t_s=200.0, book="book_1", from_place="table_4", to_place="shelf_5")
-    readers = changed(library_scenario.readers, events=(*library_scenario.readers.events, take))
-    spared = valid(changed(library_scenario, readers=readers))
+    take = MoverEvent(t_s=200.0, object="book_1", from_place="table_4", to_place="shelf_5")
+    movers = changed(library_scenario.movers, events=(*library_scenario.movers.events, take))
+    spared = valid(changed(library_scenario, movers=movers))
     artifacts = run_scenario(spared, "active")
     assert_all_delivered(artifacts)
     assert artifacts.metrics.undone == ()
-    assert "book_1 was delivered; readers leave it alone" in artifacts.sim_log
+    assert "book_1 was delivered; movers leave it alone" in artifacts.sim_log
 
-    taken = valid(changed(library_scenario, readers=changed(readers, spare_delivered=False)))
+    taken = valid(changed(library_scenario, movers=changed(movers, spare_delivered=False)))
     artifacts = run_scenario(taken, "active")
     m = artifacts.metrics
     assert m.outcome == "succeeded" and m.deliveries == 3  # the robot did deliver it
