@@ -120,10 +120,14 @@ def time_cap_s(scenario: Scenario) -> float:
     """
     room = scenario.world.room
     across_s = (room.width_m + room.height_m) / scenario.robot.linear_speed_mps
-    # The scenario's own durations, or generous ones (a minute a behavior) where it has none.
-    work_s = sum(scenario.durations_s.values()) or 60.0 * 4
-    per_task_s = 2.0 * across_s + work_s
-    search_s = len(scenario.world.places) * (across_s / 2.0 + work_s / 4.0)
+    # The scenario's durations: its task behaviors' work, and a scan (search or verify).
+    durations = dict(scenario.durations_s)
+    scan_s = max(durations.pop("search", 8.0), durations.pop("verify", 8.0))
+    per_task_s = 2.0 * across_s + (sum(durations.values()) or 60.0)
+    # A search looks first where objects lie at the start (the shelves of a library).
+    start_types = {scenario.world.place_named(o.at).type for o in scenario.objects}
+    searched = [p for p in scenario.world.places if p.type in start_types]
+    search_s = len(searched) * (across_s / 2.0 + scan_s)
     estimate_s = len(scenario.tasks) * (per_task_s + search_s)
     cap_s = math.ceil(3.0 * estimate_s / 600.0) * 600.0
     return min(MAX_TIME_CAP_S, max(MIN_TIME_CAP_S, cap_s))

@@ -1,19 +1,28 @@
-"""Fakes for agent unit tests: a clock we move by hand, a bus that records, a flat map.
+"""Agent unit tests: real domains, a clock we move by hand, a bus that records, a flat map.
 
 Each test drives one agent; the test itself plays every other agent by publishing on the topics
 of `activeobs.runtime.topics`. `make_harness` also works inside hypothesis tests, where
 function-scoped fixtures cannot be used.
+
+The domains are real: the packaged library scenario's, and the ward of `ward/` (a scenario and
+a domain folder of its own: medicine from a cabinet to a patient who walks between rooms), whose
+two observable predicates and non-observable goal keep the agents honest about being generic.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
 
 import pytest
 
 from activeobs.core.clock import VirtualClock
 from activeobs.domain.facts import Fact
+from activeobs.domain.specs import Observable
+from activeobs.domains.pddl import PddlDomain
+from activeobs.domains.registry import make_domain
 from activeobs.robot.skills import FailureKind, SkillResult, SkillState
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
@@ -26,7 +35,33 @@ from activeobs.runtime.messages import (
     Payload,
     SkillRequest,
 )
+from activeobs.scenario import default_scenario_path, load_scenario
 from activeobs.world.pose import Pose2D
+
+WARD_YAML = Path(__file__).resolve().parent / "ward" / "ward.yaml"
+
+
+@cache
+def library() -> PddlDomain:
+    """The library domain of the packaged scenario (loaded and checked like any scenario file;
+    `.scenario` is the scenario)."""
+    return make_domain(load_scenario(default_scenario_path()))
+
+
+@cache
+def ward() -> PddlDomain:
+    """The ward's domain, for the ward scenario."""
+    return make_domain(load_scenario(WARD_YAML))
+
+
+def locators_of(domain: PddlDomain, *extra: str) -> Mapping[str, Observable]:
+    """Object -> its observable predicate, for the scenario's objects, as a run wires them;
+    `extra` names objects of the first located type that the scenario does not list (a book
+    nobody asked for)."""
+    found = {o.name: domain.locator_of(o.name) for o in domain.scenario.objects}
+    located = {name: loc for name, loc in found.items() if loc is not None}
+    first = next(iter(located.values()))
+    return {**located, **{name: first for name in extra}}
 
 
 class FlatMap:

@@ -16,14 +16,18 @@ from activeobs.robot.skills import MarkerSighting, ScanReport
 from activeobs.runtime import topics
 from activeobs.runtime.messages import KnowledgeDelta, KnowledgeUpdate, StaleFact
 from activeobs.world.pose import Pose2D
-from tests.agents.conftest import Harness, make_harness
+from tests.agents.conftest import Harness, library, locators_of, make_harness, ward
 
 HALF_LIFE_S = 100.0
 THRESHOLD = 0.6
 # 1.0 * 2 ** (-age / 100) < 0.6 from this age on.
 CROSSING_S = HALF_LIFE_S * math.log2(1.0 / THRESHOLD)
 WATCHED = ("book_1", "book_2", "book_3")
-MARKERS = {"book_1": 1, "book_2": 2, "book_3": 3, "book_9": 9}
+MARKERS = {"book_1": 1, "book_2": 2, "book_3": 3, "book_9": 9, "visitor": 40}
+# The library's books, and book_9, a book of the catalogue that no task asks for.
+LOCATORS = locators_of(library(), "book_9")
+# As a run builds its base: an object is at one place at a time, by its observable predicate.
+FUNCTIONAL = {"on": 1}
 
 
 def decay() -> ExponentialDecay:
@@ -34,6 +38,7 @@ def make(kb: KnowledgeBase) -> Harness:
     agent = KnowledgeAgent(
         kb,
         threshold=THRESHOLD,
+        locators=LOCATORS,
         watched_objects=WATCHED,
         sighting_confidence=0.9,
         absence_confidence=0.8,
@@ -47,7 +52,7 @@ def base_of(h: Harness) -> KnowledgeBase:
 
 
 def library_kb() -> KnowledgeBase:
-    kb = KnowledgeBase(decay())
+    kb = KnowledgeBase(decay(), FUNCTIONAL)
     kb.tell(on("book_1", "shelf_1"), t_s=0.0, source=Source.PRIOR, confidence=0.95)
     kb.tell(on("book_2", "shelf_2"), t_s=-900.0, source=Source.PRIOR, confidence=0.9)
     kb.tell(on("book_9", "shelf_3"), t_s=0.0, source=Source.PRIOR)  # not a watched book
@@ -177,7 +182,7 @@ def test_evidence_older_than_what_is_known_publishes_nothing() -> None:
 
 
 def test_stale_fires_once_at_the_crossing_and_again_only_after_a_reobservation() -> None:
-    kb = KnowledgeBase(decay())
+    kb = KnowledgeBase(decay(), FUNCTIONAL)
     kb.tell(on("book_1", "shelf_1"), t_s=0.0, source=Source.OBSERVED)
     h = make(kb)
     h.at(CROSSING_S - 0.5)
@@ -200,7 +205,7 @@ def test_stale_fires_once_at_the_crossing_and_again_only_after_a_reobservation()
 
 
 def test_a_retracted_belief_never_goes_stale() -> None:
-    kb = KnowledgeBase(decay())
+    kb = KnowledgeBase(decay(), FUNCTIONAL)
     kb.tell(on("book_1", "shelf_1"), t_s=0.0, source=Source.OBSERVED)
     kb.tell(on("book_2", "shelf_2"), t_s=0.0, source=Source.OBSERVED)
     h = make(kb)
@@ -209,6 +214,70 @@ def test_a_retracted_belief_never_goes_stale() -> None:
     )
     h.at(CROSSING_S + 1.0)
     assert [s.fact for s in stale(h)] == [on("book_2", "shelf_2")]
+
+
+def test_a_marker_of_something_no_predicate_locates_changes_nothing() -> None:
+    h = make(library_kb())
+    before = len(deltas(h))
+    h.at(10.0)
+    h.send(topics.KNOWLEDGE_UPDATE, scan(10.0, {"visitor": "shelf_1"}, covered=()))
+    assert len(deltas(h)) == before
+    assert all("visitor" not in b.fact.args for b in base_of(h).beliefs())
+
+
+# --- another domain ---------------------------------------------------------------------------
+
+WARD_LOCATORS = locators_of(ward())
+
+
+def ward_agent() -> Harness:
+    """The ward: medicine lies on(med, cabinet), a patient is at(patient, room)."""
+    kb = KnowledgeBase(decay(), {"on": 1, "at": 1})
+    kb.tell(on("med_1", "cabinet_1"), t_s=0.0, source=Source.PRIOR, confidence=0.95)
+    kb.tell(Fact("at", ("patient_1", "room_1")), t_s=0.0, source=Source.PRIOR, confidence=0.9)
+    agent = KnowledgeAgent(
+        kb, threshold=THRESHOLD, locators=WARD_LOCATORS, watched_objects=("med_1", "patient_1")
+    )
+    return make_harness(agent)
+
+
+def ward_scan(t_s: float, seen: dict[str, str], covered: tuple[str, ...]) -> KnowledgeUpdate:
+    markers = {"med_1": 1, "patient_1": 2}
+    sightings = tuple(MarkerSighting(markers[o], o, p) for o, p in sorted(seen.items()))
+    return KnowledgeUpdate(t_s, "scan", scan=ScanReport(t_s, Pose2D(0.0, 0.0), sightings, covered))
+
+
+def test_sightings_become_the_fact_of_each_objects_own_predicate() -> None:
+    assert {o: WARD_LOCATORS[o].predicate for o in ("med_1", "patient_1")} == {
+        "med_1": "on",
+        "patient_1": "at",
+    }
+    h = ward_agent()
+    h.at(10.0)
+    h.send(
+        topics.KNOWLEDGE_UPDATE,
+        ward_scan(10.0, {"med_1": "cabinet_1", "patient_1": "room_2"}, covered=("room_1",)),
+    )
+    changes = kinds(deltas(h)[-1])
+    # The patient walked: at() is functional in the patient, so room_1 goes before room_2.
+    seen = [c for c in changes if c[0] in ("refreshed", "asserted", "retracted")]
+    assert seen == [
+        ("refreshed", "on(med_1, cabinet_1)"),
+        ("retracted", "at(patient_1, room_1)"),
+        ("asserted", "at(patient_1, room_2)"),
+    ]
+    # room_1 was covered without the patient in it.
+    assert ("denied", "at(patient_1, room_1)") in changes
+    kb = base_of(h)
+    patient = kb.value_of("at", ("patient_1",))
+    medicine = kb.value_of("on", ("med_1",))
+    assert patient is not None and patient.fact == Fact("at", ("patient_1", "room_2"))
+    assert medicine is not None and medicine.observed_at_s == 10.0
+    # Each replica places both, each by its own predicate.
+    view = KnowledgeView(decay(), WARD_LOCATORS)
+    for published in deltas(h):
+        view.apply(published)
+    assert (view.place_of("patient_1"), view.place_of("med_1")) == ("room_2", "cabinet_1")
 
 
 # --- replicas ---------------------------------------------------------------------------------
@@ -254,7 +323,7 @@ def test_a_replica_replaying_the_deltas_agrees_with_the_base(
             else:
                 update = KnowledgeUpdate(t_s, "effect", retracted=facts)
         h.send(topics.KNOWLEDGE_UPDATE, update)
-    view = KnowledgeView(decay())
+    view = KnowledgeView(decay(), LOCATORS)
     for published in deltas(h):
         view.apply(published)
     kb = base_of(h)

@@ -8,6 +8,8 @@ from hypothesis import strategies as st
 from activeobs.agents.observation_decision import ObservationDecisionAgent
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
 from activeobs.domain.facts import Fact, on
+from activeobs.domains.library.synthetic import synthetic_library
+from activeobs.domains.registry import make_domain
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.runtime import topics
 from activeobs.runtime.messages import (
@@ -24,10 +26,20 @@ from activeobs.runtime.messages import (
 from activeobs.schemes.active import ActiveScheme
 from activeobs.schemes.base import ObservationScheme
 from activeobs.schemes.baselines import AccompanyingScheme, ReactiveScheme
-from tests.agents.conftest import Harness, change, delta, make_harness
+from tests.agents.conftest import (
+    Harness,
+    change,
+    delta,
+    library,
+    locators_of,
+    make_harness,
+    ward,
+)
 
 THRESHOLD = 0.6
+# The library scenario's search order comes first; then every other place a book can lie on.
 ORDER = ("shelf_6", "shelf_5", "shelf_4", "shelf_3", "shelf_2", "shelf_1")
+TABLES = ("table_1", "table_2", "table_3", "table_4")
 SEARCH, VERIFY = ObservationKind.SEARCH, ObservationKind.VERIFY
 
 # book_1 was seen just now (confident); book_2 15 minutes ago (0.9 * 2 ** -1.5 = 0.32: stale);
@@ -55,6 +67,8 @@ def unresolved(plan: str, first: int, book: str) -> tuple[TaskStep, TaskStep]:
     )
 
 
+FIVE_BOOKS = make_domain(synthetic_library(5))
+
 P1 = (
     *fetch_steps("p1", 0, "book_1", "shelf_1"),
     *fetch_steps("p1", 2, "book_2", "shelf_2"),
@@ -63,11 +77,13 @@ P1 = (
 
 
 def make(scheme: ObservationScheme | None = None, *, passes: int = 2) -> Harness:
+    domain = library()
     agent = ObservationDecisionAgent(
+        domain,
         scheme or ActiveScheme(),
         ExponentialDecay({"on": 600.0}, 600.0),
         threshold=THRESHOLD,
-        search_order=ORDER,
+        locators=locators_of(domain),
         search_passes=passes,
     )
     h = make_harness(agent)
@@ -120,8 +136,8 @@ def test_algorithm_1_searches_the_missing_and_verifies_the_stale() -> None:
         ("search", "on(book_3, ?)", "p1.4", False),
     ]
     verify, search = goals
-    assert verify.places == ("shelf_2",)
-    assert search.places == ORDER
+    assert verify.places == ("shelf_2",) and verify.fallback == ()
+    assert (search.places, search.fallback) == (ORDER, TABLES)
     assert verify.obs_id != search.obs_id
     assert all(isinstance(p, ObservationAssignment) for p in h.published("observation/verify/"))
     # Each decision is recorded with its reason.
@@ -132,8 +148,8 @@ def test_algorithm_1_searches_the_missing_and_verifies_the_stale() -> None:
 
 def test_a_precondition_not_believed_at_all_is_searched_for() -> None:
     h = make()
-    plan(h, "p1", fetch_steps("p1", 0, "book_4", "shelf_4"))
-    assert summary(assigned(h)) == [("search", "on(book_4, ?)", "p1.0", False)]
+    plan(h, "p1", fetch_steps("p1", 0, "book_3", "shelf_4"))
+    assert summary(assigned(h)) == [("search", "on(book_3, ?)", "p1.0", False)]
 
 
 def test_a_replan_with_the_same_needs_decides_nothing_new() -> None:
@@ -179,30 +195,36 @@ def test_a_blocking_observation_the_new_plan_does_not_need_is_withdrawn() -> Non
     repeat=st.booleans(),
 )
 def test_algorithm_1_decides_one_observation_per_target(states: list[str], repeat: bool) -> None:
+    # book_1 ... book_5 of a synthetic library, each on its own shelf or unknown.
+    domain = FIVE_BOOKS
     agent = ObservationDecisionAgent(
+        domain,
         ActiveScheme(),
         ExponentialDecay({"on": 600.0}, 600.0),
         threshold=THRESHOLD,
-        search_order=ORDER,
+        locators=locators_of(domain),
     )
     h = make_harness(agent)
     ages = {"stale": 900.0, "confident": 0.0}
+    books = [(f"book_{i + 1}", f"shelf_{i + 1}") for i in range(len(states))]
     changes = [
-        change("asserted", on(f"b{i}", f"s{i}"), -ages[s], 0.9, "prior")
-        for i, s in enumerate(states)
+        change("asserted", on(book, shelf), -ages[s], 0.9, "prior")
+        for (book, shelf), s in zip(books, states, strict=True)
         if s != "unknown"
     ]
     h.send(topics.KNOWLEDGE_DELTA, delta(0.0, *changes, snapshot=True))
-    steps = tuple(s for i in range(len(states)) for s in fetch_steps("p1", 2 * i, f"b{i}", f"s{i}"))
+    steps = tuple(
+        s for i, (book, shelf) in enumerate(books) for s in fetch_steps("p1", 2 * i, book, shelf)
+    )
     plan(h, "p1", steps)
     if repeat:
         plan(h, "p2", steps)
     expected = []
-    for i, s in enumerate(states):
+    for i, ((book, shelf), s) in enumerate(zip(books, states, strict=True)):
         if s == "unknown":
-            expected.append(("search", f"on(b{i}, ?)", f"p1.{2 * i}", False))
+            expected.append(("search", f"on({book}, ?)", f"p1.{2 * i}", False))
         elif s == "stale":
-            expected.append(("verify", f"on(b{i}, s{i})", f"p1.{2 * i}", False))
+            expected.append(("verify", f"on({book}, {shelf})", f"p1.{2 * i}", False))
     assert summary(assigned(h)) == expected
 
 
@@ -235,7 +257,7 @@ def test_algorithm_2_a_refuted_verify_becomes_a_search() -> None:
     h.send(topics.OBSERVATION_OUTCOME, outcome(verify, ObservationResult.REFUTED))
     new = assigned(h)[2:]
     assert summary(new) == [("search", "on(book_2, ?)", "p1.2", False)]
-    assert new[0].places == ORDER
+    assert (new[0].places, new[0].fallback) == (ORDER, TABLES)
     assert "Algorithm 2" in new[0].reason
     # A duplicate outcome of the same verify is ignored.
     h.send(topics.OBSERVATION_OUTCOME, outcome(verify, ObservationResult.REFUTED))
@@ -408,3 +430,52 @@ def test_accompanying_verifies_on_request_only() -> None:
     assert assigned(h) == []
     h.send(topics.OBSERVATION_NEED, need(P1[1], on("book_1", "shelf_1"), None, now=True))
     assert summary(assigned(h)) == [("verify", "on(book_1, shelf_1)", "p1.1", True)]
+
+
+# --- another domain ---------------------------------------------------------------------------
+
+PATIENT_AT = Fact("at", ("patient_1", "room_1"))
+GIVE = TaskStep(
+    "p1.3", "give", ("med_1", "patient_1", "room_1"), (PATIENT_AT,), target_place="room_1"
+)
+
+
+def ward_agent() -> Harness:
+    domain = ward()
+    agent = ObservationDecisionAgent(
+        domain,
+        ActiveScheme(),
+        ExponentialDecay({"at": 600.0}, 600.0),
+        threshold=THRESHOLD,
+        locators=locators_of(domain),
+    )
+    h = make_harness(agent)
+    # The patient was seen in room_1 a quarter of an hour ago: stale.
+    seen = change("asserted", PATIENT_AT, -900.0, 0.9, "prior")
+    h.send(topics.KNOWLEDGE_DELTA, delta(0.0, seen, snapshot=True), sender="knowledge")
+    return h
+
+
+def test_a_person_who_left_their_room_is_searched_for_in_the_same_region_first() -> None:
+    h = ward_agent()
+    plan(h, "p1", (GIVE,))
+    [verify] = assigned(h)
+    assert (verify.kind, verify.target, verify.places) == (VERIFY, PATIENT_AT, ("room_1",))
+    h.send(topics.OBSERVATION_OUTCOME, outcome(verify, ObservationResult.REFUTED))
+    [search] = assigned(h)[1:]
+    # Sought by the patient's own predicate; ward_a (rooms 1 and 2) before ward_b (room 3).
+    assert search.target == Fact("at", ("patient_1", "?"))
+    assert (search.places, search.fallback) == (("room_1", "room_2"), ("room_3",))
+    h.at(5.0)
+    knowledge(h, change("asserted", Fact("at", ("patient_1", "room_2")), 5.0))
+    assert withdrawn(h) == [search.obs_id]
+
+
+def test_a_person_nobody_has_seen_is_searched_for_everywhere_they_can_be() -> None:
+    h = ward_agent()
+    waiting = TaskStep("p1.3", "give", ("med_1", "patient_1", "?"), missing=("patient_1",))
+    h.send(topics.OBSERVATION_NEED, need(waiting, None, "patient_1"))
+    [search] = assigned(h)
+    assert search.target == Fact("at", ("patient_1", "?")) and search.blocking
+    # Only rooms hold patients: the cabinet is no candidate.
+    assert (search.places, search.fallback) == (("room_1", "room_2", "room_3"), ())

@@ -44,7 +44,16 @@ from activeobs.schemes.active import ActiveScheme
 from activeobs.schemes.base import ObservationScheme
 from activeobs.schemes.baselines import ReactiveScheme
 from activeobs.world.pose import Pose2D
-from tests.agents.conftest import FlatMap, Harness, change, delta, make_harness
+from tests.agents.conftest import (
+    FlatMap,
+    Harness,
+    change,
+    delta,
+    library,
+    locators_of,
+    make_harness,
+    ward,
+)
 
 SEARCH, VERIFY = ObservationKind.SEARCH, ObservationKind.VERIFY
 RESULT = ObservationResult
@@ -73,6 +82,7 @@ SEARCH_3 = ObservationGoal(
     "search-2", SEARCH, Fact("on", ("book_3", "?")), ("shelf_b", "shelf_c", "shelf_v"), "p1.4"
 )
 MARKERS = {"book_1": 1, "book_3": 3}
+SCAN_S = 8.0  # the scan's nominal duration, which the robot is told
 
 
 def make(
@@ -85,14 +95,19 @@ def make(
 ) -> Harness:
     views: dict[str, tuple[Pose2D, ...]] = {place: (pose,) for place, pose in VIEW.items()}
     services = FlatMap(PLACES, views, path_factor=path_factor)
+    domain = library()
     agent = ObservationExecAgent(
         kind,
         scheme or ActiveScheme(),
         ExponentialDecay({"on": 600.0}, 600.0),
         services,
+        observables=domain.observables,
+        locators=locators_of(domain),
+        navigations=domain.navigations(),
         threshold=0.6,
         max_detour_s=max_detour_s,
         limit_s=limit_s,
+        scan_s=SCAN_S,
     )
     return make_harness(agent)
 
@@ -361,7 +376,7 @@ def test_after_a_grant_it_drives_to_the_viewpoint_scans_and_confirms() -> None:
     assert last_goal(h).goal == NavigateGoal(pose=VIEW["shelf_v"])
     h.at(6.0)
     arrive(h)
-    assert last_goal(h).goal == ScanGoal(place="shelf_v")
+    assert last_goal(h).goal == ScanGoal(place="shelf_v", nominal_s=SCAN_S)
     h.at(14.0)
     scanned(h, {"book_1": "shelf_v"}, ("shelf_v",))
     [update] = [u for u in h.published(topics.KNOWLEDGE_UPDATE) if isinstance(u, KnowledgeUpdate)]
@@ -386,7 +401,7 @@ def test_a_robot_already_at_the_viewpoint_scans_at_once() -> None:
     step(h, TaskStep("p1.5", "fetch", ("book_1", "shelf_v")), StepState.WAITING)
     at_pose(h, VIEW["shelf_v"])
     answer(h, asked(h)[0])
-    assert [g.goal for g in h.goals()] == [ScanGoal(place="shelf_v")]
+    assert [g.goal for g in h.goals()] == [ScanGoal(place="shelf_v", nominal_s=SCAN_S)]
 
 
 def test_a_verify_that_does_not_see_the_book_refutes_it() -> None:
@@ -397,7 +412,7 @@ def test_a_verify_that_does_not_see_the_book_refutes_it() -> None:
     scanned(h, {"book_1": "shelf_b"}, ("shelf_v", "shelf_b"))
     [result] = outcomes(h)
     assert result.result is RESULT.REFUTED
-    assert "not on shelf_v" in result.reason and "seen on shelf_b" in result.reason
+    assert "not at shelf_v" in result.reason and "seen at shelf_b" in result.reason
 
 
 def test_a_verify_whose_scan_missed_the_place_is_aborted_and_kept() -> None:
@@ -583,3 +598,47 @@ def test_a_grant_for_a_goal_withdrawn_meanwhile_is_given_back() -> None:
     answer(h, envelope)
     assert releases(h) == [request_of(envelope).request_id]
     assert h.goals() == [] and events(h) == [] and outcomes(h) == []
+
+
+# --- another domain ---------------------------------------------------------------------------
+
+ROOMS = {"room_1": Pose2D(0.0, 5.0), "room_2": Pose2D(0.0, 10.0)}
+
+
+def test_a_search_for_a_person_uses_their_own_predicate_for_where_they_are_not() -> None:
+    domain = ward()
+    agent = ObservationExecAgent(
+        SEARCH,
+        ActiveScheme(),
+        ExponentialDecay({"at": 600.0}, 600.0),
+        FlatMap(ROOMS, {room: (pose,) for room, pose in ROOMS.items()}),
+        observables=domain.observables,
+        locators=locators_of(domain),
+        navigations=domain.navigations(),
+        threshold=0.6,
+        max_detour_s=10.0,
+        limit_s=None,
+        scan_s=6.0,
+    )
+    h = make_harness(agent)
+    # A scan a moment ago covered room_1 without the patient.
+    absent = delta(0.0, change("denied", Fact("at", ("patient_1", "room_1")), 0.0), snapshot=True)
+    h.send(topics.KNOWLEDGE_DELTA, absent, sender="knowledge")
+    at_pose(h, Pose2D(0.0, 0.0))
+    sought = Fact("at", ("patient_1", "?"))
+    assign(h, ObservationGoal("search-1", SEARCH, sought, ("room_1", "room_2"), None, True))
+    [envelope] = asked(h)
+    assert request_of(envelope).end_pose == ROOMS["room_2"]
+    answer(h, envelope)
+    arrive(h)
+    assert last_goal(h).goal == ScanGoal(place="room_2", nominal_s=6.0)
+    scan_goal = last_goal(h)
+    report = ScanReport(
+        0.0, ROOMS["room_2"], (MarkerSighting(2, "patient_1", "room_2"),), ("room_2",)
+    )
+    ended = SkillResult(
+        scan_goal.goal_id, 0.0, SkillState.SUCCEEDED, "", ROOMS["room_2"], 6.0, 0.0, report
+    )
+    h.finish_goal(scan_goal, SkillState.SUCCEEDED, ROOMS["room_2"], result=ended)
+    [result] = outcomes(h)
+    assert (result.result, result.found_at, result.target) == (RESULT.FOUND, "room_2", sought)

@@ -19,7 +19,7 @@ from activeobs.runtime.messages import (
     TaskSequence,
 )
 from activeobs.world.pose import Pose2D
-from tests.agents.conftest import FlatMap, Harness
+from tests.agents.conftest import FlatMap, Harness, library
 
 PLACES = {"shelf_a": Pose2D(10.0, 0.0), "table_b": Pose2D(20.0, 0.0)}
 GOTO = TaskStep(
@@ -43,7 +43,11 @@ FETCH = TaskStep(
 
 
 def make(harness: Callable[..., Harness]) -> Harness:
-    h = harness(SchedulerAgent(FlatMap(PLACES, {}), safety_margin_s=2.0))
+    # The library's navigations are the behaviors an observation may suspend.
+    agent = SchedulerAgent(
+        FlatMap(PLACES, {}), navigations=library().navigations(), safety_margin_s=2.0
+    )
+    h = harness(agent)
     h.send(topics.PLAN_SEQUENCE, TaskSequence("p1", 0.0, (GOTO, FETCH), "test"))
     return h
 
@@ -142,10 +146,13 @@ def test_preempts_when_the_way_back_no_longer_fits(harness: Callable[..., Harnes
     pose_at(h, 0.0)
     request(h, Pose2D(2.0, 0.0))
     h.send(topics.STEP_STATUS, StepStatus(GOTO, StepState.SUSPENDED, 0.0))
-    preempts = lambda: [e for e in h.sent if e.topic.startswith("schedule/preempt/")]  # noqa: E731
     h.at(5.0)
     pose_at(h, 2.0)
-    assert preempts() == []
+    assert preempts(h) == []
     # The observation overran: at t=20 the robot still needs 8 s to shelf_a; 20 + 8 + 1 >= 30.
     h.at(21.0)
-    assert len(preempts()) == 1
+    assert len(preempts(h)) == 1
+
+
+def preempts(h: Harness) -> list[Envelope]:
+    return [e for e in h.sent if e.topic.startswith("schedule/preempt/")]

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import pytest
+
 from activeobs.agents.task_exec import TaskExecAgent
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact, on
+from activeobs.domains.pddl import PddlDomain
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.robot.skills import (
     FailureKind,
-    FetchGoal,
     NavigateGoal,
+    PickGoal,
     PlaceGoal,
     SkillResult,
     SkillState,
@@ -30,10 +33,11 @@ from activeobs.schemes.active import ActiveScheme
 from activeobs.schemes.base import ObservationScheme
 from activeobs.schemes.baselines import AccompanyingScheme, ReactiveScheme
 from activeobs.world.pose import Pose2D
-from tests.agents.conftest import Harness, change, delta, make_harness
+from tests.agents.conftest import Harness, change, delta, library, locators_of, make_harness, ward
 
 THRESHOLD = 0.6
 BOOK_AT = on("book_2", "shelf_2")
+HAND_EMPTY = Fact("hand-empty", ())
 FETCH = TaskStep(
     "p1.1", "fetch", ("book_2", "shelf_2"), (BOOK_AT,), max_duration_s=60.0, target_place="shelf_2"
 )
@@ -56,14 +60,24 @@ CONFIDENT = change("asserted", BOOK_AT, 0.0, 0.95, "prior")
 STALE = change("asserted", BOOK_AT, -900.0, 0.9, "prior")
 
 
-def make(behavior: str, scheme: ObservationScheme, *known: BeliefChange) -> Harness:
-    """As the run wires them: the scheme's gate applies right before fetch only."""
+def make(
+    behavior: str,
+    scheme: ObservationScheme,
+    *known: BeliefChange,
+    domain: PddlDomain | None = None,
+) -> Harness:
+    """As the run wires them: the scheme's gate applies right before a behavior done at its
+    place that relies on something observable there (fetch, not place or a navigation)."""
+    domain = domain or library()
+    spec = domain.task_specs[behavior]
     agent = TaskExecAgent(
         behavior,
+        domain,
         scheme,
         ExponentialDecay({"on": 600.0}, 600.0),
+        locators=locators_of(domain),
         threshold=THRESHOLD,
-        observes_before=behavior == "fetch",
+        observes_before=not spec.is_navigation and bool(spec.observable),
     )
     h = make_harness(agent)
     h.send(topics.KNOWLEDGE_DELTA, delta(0.0, *known, snapshot=True), sender="knowledge")
@@ -122,7 +136,7 @@ def test_active_waits_on_low_confidence_and_asks_for_a_verify() -> None:
     h.send(topics.KNOWLEDGE_DELTA, delta(3.0, change("refreshed", BOOK_AT, 3.0)))
     assert states(h)[-1] == ("p1.1", StepState.STARTED)
     [goal] = h.goals()
-    assert goal.goal == FetchGoal(book="book_2", place="shelf_2")
+    assert goal.goal == PickGoal(object="book_2", place="shelf_2", nominal_s=25.0)
     assert len(needs(h)) == 1
 
 
@@ -199,7 +213,7 @@ def test_fetch_success_reports_its_effects() -> None:
     h.finish_goal(h.goals()[0], SkillState.SUCCEEDED, HERE)
     [effects] = updates(h)
     assert effects.asserted == (Fact("holding", ("book_2",)),)
-    assert effects.retracted == (BOOK_AT,)
+    assert effects.retracted == (BOOK_AT, HAND_EMPTY)
     assert effects.t_s == 25.0
     assert states(h) == [("p1.1", StepState.STARTED), ("p1.1", StepState.SUCCEEDED)]
     assert events(h) == ["start", "end"]
@@ -209,11 +223,101 @@ def test_place_success_reports_the_book_on_the_table() -> None:
     h = make("place", ActiveScheme())
     dispatch(h, PLACE)
     [goal] = h.goals()
-    assert goal.goal == PlaceGoal(place="table_2")
+    assert goal.goal == PlaceGoal(place="table_2", object="book_2", nominal_s=12.0)
     h.finish_goal(goal, SkillState.SUCCEEDED, HERE)
     [effects] = updates(h)
-    assert effects.asserted == (on("book_2", "table_2"),)
+    assert effects.asserted == (on("book_2", "table_2"), HAND_EMPTY)
     assert effects.retracted == (Fact("holding", ("book_2",)),)
+
+
+# Each behavior's effects as domain.pddl writes them, without robot-at: the robot's pose says
+# where it is. (behavior, args, added, deleted)
+WARD_AT = Fact("at", ("patient_1", "room_1"))
+PDDL_EFFECTS = [
+    ("library", "goto_shelf", ("here", "shelf_2"), (), ()),
+    ("library", "goto_table", ("shelf_2", "table_2"), (), ()),
+    (
+        "library",
+        "fetch",
+        ("book_2", "shelf_2"),
+        (Fact("holding", ("book_2",)),),
+        (BOOK_AT, HAND_EMPTY),
+    ),
+    (
+        "library",
+        "place",
+        ("book_2", "table_2"),
+        (on("book_2", "table_2"), HAND_EMPTY),
+        (Fact("holding", ("book_2",)),),
+    ),
+    ("ward", "goto", ("cabinet_1", "room_1"), (), ()),
+    (
+        "ward",
+        "take",
+        ("med_1", "cabinet_1"),
+        (Fact("holding", ("med_1",)),),
+        (on("med_1", "cabinet_1"), HAND_EMPTY),
+    ),
+    (
+        "ward",
+        "give",
+        ("med_1", "patient_1", "room_1"),
+        (Fact("delivered", ("med_1", "patient_1")), HAND_EMPTY),
+        (Fact("holding", ("med_1",)),),
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("domain_name", "behavior", "args", "added", "deleted"),
+    PDDL_EFFECTS,
+    ids=[f"{d}-{b}" for d, b, *_ in PDDL_EFFECTS],
+)
+def test_a_success_reports_exactly_the_pddl_effects_but_the_robots_place(
+    domain_name: str,
+    behavior: str,
+    args: tuple[str, ...],
+    added: tuple[Fact, ...],
+    deleted: tuple[Fact, ...],
+) -> None:
+    domain = library() if domain_name == "library" else ward()
+    spec = domain.task_specs[behavior]
+    target = spec.target_place(args)
+    # What it relies on is known with confidence: every behavior starts at once.
+    step = TaskStep(
+        "p1.0", behavior, args, spec.observable_preconditions(args), target_place=target
+    )
+    known = [change("asserted", f, 0.0, 0.95, "prior") for f in step.preconditions]
+    h = make(behavior, ActiveScheme(), *known, domain=domain)
+    dispatch(h, step)
+    h.at(7.0)
+    h.finish_goal(h.goals()[0], SkillState.SUCCEEDED, HERE)
+    assert states(h)[-1] == ("p1.0", StepState.SUCCEEDED)
+    reported = updates(h)
+    if not added and not deleted:
+        assert reported == []  # a trip changes only where the robot is
+        return
+    [effects] = reported
+    assert (effects.asserted, effects.retracted, effects.denied) == (added, deleted, ())
+    assert effects.t_s == 7.0
+
+
+def test_a_hand_over_goes_to_the_recipient_and_waits_for_where_they_are() -> None:
+    domain = ward()
+    give = TaskStep(
+        "p1.3", "give", ("med_1", "patient_1", "room_1"), (WARD_AT,), target_place="room_1"
+    )
+    # Nobody knows where the patient is: the hand-over waits and asks for them, located by
+    # their own predicate.
+    h = make("give", ActiveScheme(), domain=domain)
+    dispatch(h, give)
+    [asked] = needs(h)
+    assert (asked.fact, asked.missing) == (WARD_AT, "patient_1")
+    h.send(topics.KNOWLEDGE_DELTA, delta(0.0, change("asserted", WARD_AT, 0.0)))
+    [goal] = h.goals()
+    assert goal.goal == PlaceGoal(
+        place="room_1", object="med_1", recipient="patient_1", nominal_s=5.0
+    )
 
 
 def test_navigation_success_reports_no_knowledge() -> None:
@@ -271,7 +375,7 @@ def test_a_robot_away_from_the_place_drives_there_and_tries_again() -> None:
     assert updates(h) == [] and needs(h) == []  # not evidence about the book
     h.finish_goal(drive, SkillState.SUCCEEDED, HERE)
     again = h.goals()[2]
-    assert again.goal == FetchGoal(book="book_2", place="shelf_2")
+    assert again.goal == PickGoal(object="book_2", place="shelf_2", nominal_s=25.0)
     h.finish_goal(again, SkillState.SUCCEEDED, HERE)
     assert states(h)[-1] == ("p1.1", StepState.SUCCEEDED)
     assert events(h) == ["start", "retry", "end"]

@@ -25,19 +25,19 @@ def test_validate_ok(argument: str) -> None:
     result = runner.invoke(app, ["validate", argument])
     assert result.exit_code == 0, result.output
     assert result.stdout == (
-        "ok: library (3 books, 3 tasks, 6 shelves, 4 tables, 0 walls, 2 reader events)\n"
+        "ok: library (library: 3 objects, 3 tasks, 6 shelves, 4 tables, 0 walls, 2 mover events)\n"
     )
     assert result.stderr == ""
 
 
 def test_validate_bad_file_exits_2_with_every_problem(tmp_path: Path) -> None:
     text = default_scenario_path().read_text(encoding="utf-8")
-    text = text.replace("schema_version: 1\n", "schema_version: 1\nbookz: []\n", 1)
-    text = text.replace("  scan_s: 8.0\n", "  scan_s: -8.0\n", 1)
+    text = text.replace("schema_version: 2\n", "schema_version: 2\nobjectz: []\n", 1)
+    text = text.replace("  jitter_fraction: 0.05", "  jitter_fraction: -0.05", 1)
     path = tmp_path / "bad.yaml"
     path.write_text(text, encoding="utf-8")
-    bookz_line = text.splitlines().index("bookz: []") + 1
-    scan_line = text.splitlines().index("  scan_s: -8.0") + 1
+    bookz_line = text.splitlines().index("objectz: []") + 1
+    scan_line = next(i for i, x in enumerate(text.splitlines(), 1) if "jitter_fraction: -0.05" in x)
 
     result = runner.invoke(app, ["validate", str(path)])
 
@@ -46,9 +46,11 @@ def test_validate_bad_file_exits_2_with_every_problem(tmp_path: Path) -> None:
     assert "Traceback" not in result.output
     lines = result.stderr.splitlines()
     assert lines[0] == f"{path}: 2 problem(s)"
-    assert lines[1].startswith(f"  - {path}:{bookz_line}: bookz: unknown key 'bookz' (expected")
-    assert lines[1].endswith("did you mean 'books'?")
-    assert lines[2] == f"  - {path}:{scan_line}: durations.scan_s: expected a number >= 0, got -8"
+    assert lines[1].startswith(f"  - {path}:{bookz_line}: objectz: unknown key 'objectz' (expected")
+    assert lines[1].endswith("did you mean 'objects'?")
+    assert lines[2] == (
+        f"  - {path}:{scan_line}: simulation.jitter_fraction: expected a number >= 0, got -0.05"
+    )
 
 
 def test_validate_unknown_name_exits_2() -> None:

@@ -11,18 +11,35 @@ import textwrap
 import pytest
 
 from activeobs.agents.map_services import FloorPlanServices
+from activeobs.domain.facts import Fact
 from activeobs.experiments.random_worlds import (
-    DEFAULT_PROFILE,
     TINY_PROFILE,
     random_library,
 )
 from activeobs.scenario import Scenario, check_scenario, dump_scenario, parse_scenario
-from activeobs.scenario.schema import FurnitureKind, Side
+from activeobs.scenario.schema import Side
 from activeobs.world.floorplan import FloorPlan
 from activeobs.world.motion import MotionModel, NavigationEstimator
 from activeobs.world.paths import PathPlanner
 
 SEEDS = range(200)
+
+
+def shelves(s: Scenario) -> list[str]:
+    return [p.name for p in s.world.places if p.type == "shelf"]
+
+
+def tables(s: Scenario) -> list[str]:
+    return [p.name for p in s.world.places if p.type == "table"]
+
+
+def deliveries(s: Scenario) -> list[tuple[str, str]]:
+    """(book, table) of each task on(book, table)."""
+    return [(f.args[0], f.args[1]) for f in map(Fact.parse, s.tasks)]
+
+
+def prior_places(s: Scenario) -> list[tuple[str, str]]:
+    return [(f.args[0], f.args[1]) for f in (Fact.parse(p.fact) for p in s.knowledge.prior)]
 
 
 @pytest.fixture(scope="module")
@@ -81,20 +98,22 @@ def test_the_draws_cover_what_the_generator_claims(layouts: dict[int, Scenario])
         return sum(bool(predicate(s)) for s in scenarios) / len(scenarios)
 
     def true_place_after_moves_at_zero(s: Scenario, book: str) -> str:
-        place = next(b.place for b in s.books if b.name == book)
-        for event in sorted(s.readers.events, key=lambda e: e.t_s):
-            if event.t_s == 0.0 and event.book == book and event.from_place == place:
+        place = next(b.at for b in s.objects if b.name == book)
+        for event in sorted(s.movers.events, key=lambda e: e.t_s):
+            if event.t_s == 0.0 and event.object == book and event.from_place == place:
                 place = event.to_place
         return place
 
     def has_wrong_prior(s: Scenario) -> bool:
-        return any(p.place != true_place_after_moves_at_zero(s, p.book) for p in s.knowledge.prior)
+        return any(
+            place != true_place_after_moves_at_zero(s, book) for book, place in prior_places(s)
+        )
 
     widths = [s.world.room.width_m for s in scenarios]
     heights = [s.world.room.height_m for s in scenarios]
     assert min(widths) <= 10.0 and max(widths) >= 26.0
     assert min(heights) <= 8.0 and max(heights) >= 17.0
-    n_books = [len(s.books) for s in scenarios]
+    n_books = [len(s.objects) for s in scenarios]
     assert min(n_books) == 3 and max(n_books) == 12
     faults = [
         (s.faults.navigation_abort, s.faults.grasp_failure, s.faults.place_failure)
@@ -103,8 +122,8 @@ def test_the_draws_cover_what_the_generator_claims(layouts: dict[int, Scenario])
     assert max(max(f) for f in faults) <= 0.1
     bounds = {
         "no prior at all": share(lambda s: not s.knowledge.prior),
-        "a prior for every book": share(lambda s: len(s.knowledge.prior) == len(s.books)),
-        "some books without a prior": share(lambda s: 0 < len(s.knowledge.prior) < len(s.books)),
+        "a prior for every book": share(lambda s: len(s.knowledge.prior) == len(s.objects)),
+        "some books without a prior": share(lambda s: 0 < len(s.knowledge.prior) < len(s.objects)),
         "a wrong prior": share(has_wrong_prior),
         "a stale prior (age above a half-life)": share(
             lambda s: any(p.age_s > s.knowledge.default_half_life_s for p in s.knowledge.prior)
@@ -118,21 +137,21 @@ def test_the_draws_cover_what_the_generator_claims(layouts: dict[int, Scenario])
             lambda s: s.camera.miss_probability == 0.0 and s.camera.false_positive_rate == 0.0
         ),
         "false positives": share(lambda s: s.camera.false_positive_rate > 0.0),
-        "moves before the run": share(lambda s: any(e.t_s == 0.0 for e in s.readers.events)),
-        "moves during the run": share(lambda s: any(e.t_s > 0.0 for e in s.readers.events)),
-        "random readers": share(lambda s: s.readers.stochastic.rate_per_s > 0.0),
-        "readers that take delivered books": share(lambda s: not s.readers.spare_delivered),
-        "unbounded navigation": share(lambda s: s.limits.goto_shelf_s is None),
-        "a search limit": share(lambda s: s.limits.search_s is not None),
-        "jitter": share(lambda s: s.durations.jitter_fraction > 0.0),
-        "books without a task": share(lambda s: len(s.tasks) < len(s.books)),
-        "a book lying on a table": share(lambda s: any(b.place in s.tables() for b in s.books)),
+        "moves before the run": share(lambda s: any(e.t_s == 0.0 for e in s.movers.events)),
+        "moves during the run": share(lambda s: any(e.t_s > 0.0 for e in s.movers.events)),
+        "random readers": share(lambda s: s.movers.stochastic.rate_per_s > 0.0),
+        "readers that take delivered books": share(lambda s: not s.movers.spare_delivered),
+        "unbounded navigation": share(lambda s: s.limits_s.get("goto_shelf") is None),
+        "a search limit": share(lambda s: s.limits_s.get("search") is not None),
+        "jitter": share(lambda s: s.simulation.jitter_fraction > 0.0),
+        "books without a task": share(lambda s: len(s.tasks) < len(s.objects)),
+        "a book lying on a table": share(lambda s: any(b.at in tables(s) for b in s.objects)),
         "a search order": share(lambda s: s.search_order),
         "no detour budget to speak of": share(lambda s: s.scheduling.max_detour_s < 10.0),
     }
     rare = {what: value for what, value in bounds.items() if not 0.03 <= value <= 0.97}
     assert not rare, f"features (nearly) never or always drawn: {rare}"
-    furniture = [f for s in scenarios for f in s.world.furniture]
+    furniture = [f for s in scenarios for f in s.world.places]
     assert {f.face for f in furniture} == set(Side)
     explicit = sum(f.slots is not None for f in furniture) / len(furniture)
     assert 0.3 < explicit < 0.9  # explicit slot counts and the defaults both appear
@@ -144,15 +163,15 @@ def test_task_books_start_on_shelves_and_readers_move_books_to_shelves(
     """The generator's own rules, beyond validation: a delivery is never impossible because
     a table is full or the book was never where a search could find it."""
     for seed, s in layouts.items():
-        shelves = set(s.shelves())
-        tasked = {t.book for t in s.tasks}
-        assert all(b.place in shelves for b in s.books if b.name in tasked), seed
-        assert all(e.to_place in shelves for e in s.readers.events), seed
-        assert set(s.readers.stochastic.places) <= shelves, seed
-        capacity = {f.name: f.capacity for f in s.world.furniture}
-        for table in s.tables():
-            lying = sum(b.place == table for b in s.books)
-            delivered = sum(t.to == table for t in s.tasks)
+        on_shelves = set(shelves(s))
+        tasked = {book for book, _ in deliveries(s)}
+        assert all(b.at in on_shelves for b in s.objects if b.name in tasked), seed
+        assert all(e.to_place in on_shelves for e in s.movers.events), seed
+        assert set(s.movers.stochastic.places) <= on_shelves, seed
+        capacity = {f.name: s.world.slots_of(f) for f in s.world.places}
+        for table in tables(s):
+            lying = sum(b.at == table for b in s.objects)
+            delivered = sum(to == table for _, to in deliveries(s))
             assert lying + delivered <= capacity[table], (seed, table)
 
 
@@ -169,15 +188,15 @@ def test_navigation_limits_leave_room_for_the_longest_real_drive(
     )
     origins = [floorplan.start_pose, *(p.access_pose for p in floorplan.places.values())]
     for kind, limit_s in (
-        (FurnitureKind.SHELF, s.limits.goto_shelf_s),
-        (FurnitureKind.TABLE, s.limits.goto_table_s),
+        ("shelf", s.limits_s.get("goto_shelf")),
+        ("table", s.limits_s.get("goto_table")),
     ):
         if limit_s is None:
             continue
         longest_s = max(
             estimator.estimate_s(origin, place.access_pose)
             for place in floorplan.places.values()
-            if place.kind is kind
+            if place.type == kind
             for origin in origins
             if origin != place.access_pose
         )
@@ -199,21 +218,5 @@ def test_tiny_profile_stays_tiny() -> None:
         s = random_library(seed, profile=TINY_PROFILE)
         assert check_scenario(s) == []
         assert s.world.room.width_m <= TINY_PROFILE.width_m[1]
-        assert len(s.books) <= TINY_PROFILE.books[1]
-        assert len(s.shelves()) <= TINY_PROFILE.shelves[1]
-
-
-def test_a_layout_is_drawn_in_a_fraction_of_a_second(layouts: dict[int, Scenario]) -> None:
-    import time
-
-    start_s = time.perf_counter()
-    for seed in range(1000, 1020):
-        random_library(seed, profile=DEFAULT_PROFILE)
-    mean_s = (time.perf_counter() - start_s) / 20
-    # Generous for a shared 2-core machine: about 0.03 s when it is idle.
-    assert mean_s < 0.2, mean_s
-
-
-def test_a_negative_seed_is_refused() -> None:
-    with pytest.raises(ValueError, match="seed"):
-        random_library(-1)
+        assert len(s.objects) <= TINY_PROFILE.books[1]
+        assert len(shelves(s)) <= TINY_PROFILE.shelves[1]

@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+from activeobs.domain.behaviors import ObservationKind
+from activeobs.domains.registry import make_domain
 from activeobs.experiments.metrics import behavior_intervals
 from activeobs.experiments.run import RunArtifacts
 from activeobs.scenario import Scenario
@@ -41,7 +43,8 @@ def test_no_moves_accompanying_is_slower_but_not_longer(
     oracle = no_moves_runs["oracle"].metrics
     m = no_moves_runs["accompanying"].metrics
     fetches = len(no_moves.tasks)
-    scans_s = fetches * no_moves.durations.scan_s
+    verify = make_domain(no_moves).observation_specs[ObservationKind.VERIFY]
+    scans_s = fetches * verify.nominal_duration_s
     tick_s = no_moves.scheduling.tick_s
     assert m.path_length_m == pytest.approx(oracle.path_length_m, rel=0.01)
     assert m.observations == {"verify": fetches}

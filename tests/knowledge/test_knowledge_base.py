@@ -15,10 +15,13 @@ from activeobs.knowledge.base import ChangeKind, KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay, NoDecay
 
 HALF_LIFE_S = 100.0
+# No predicate is functional unless the caller says so: an object is on one place at a time.
+FUNCTIONAL = {"on": 1}
 
 
 def new_base() -> KnowledgeBase:
-    return KnowledgeBase(ExponentialDecay({"on": HALF_LIFE_S}, default_half_life_s=50.0))
+    decay = ExponentialDecay({"on": HALF_LIFE_S}, default_half_life_s=50.0)
+    return KnowledgeBase(decay, FUNCTIONAL)
 
 
 # -- telling and reading -----------------------------------------------------------------------
@@ -50,13 +53,37 @@ def test_functional_predicate_moves_the_book() -> None:
     assert len(kb) == 1
 
 
-def test_non_functional_predicate_keeps_several_values() -> None:
-    kb = KnowledgeBase(NoDecay(), functional={})
+@pytest.mark.parametrize("functional", [None, {}, {"at": 1}], ids=["default", "empty", "other"])
+def test_non_functional_predicate_keeps_several_values(functional: dict[str, int] | None) -> None:
+    # There is no default functional predicate: `on` is functional only when it is given.
+    kb = KnowledgeBase(NoDecay(), functional)
+    assert dict(kb.functional) == (functional or {})
     kb.tell(on("book_2", "shelf_2"), t_s=0.0, source=Source.OBSERVED)
-    kb.tell(on("book_2", "shelf_3"), t_s=1.0, source=Source.OBSERVED)
+    changes = kb.tell(on("book_2", "shelf_3"), t_s=1.0, source=Source.OBSERVED)
+    assert [c.kind for c in changes] == [ChangeKind.ASSERTED]  # nothing retracted
     assert len(kb) == 2
     with pytest.raises(ValueError, match="not functional"):
         kb.value_of("on", ("book_2",))
+
+
+def test_a_functional_key_may_span_several_arguments() -> None:
+    # in(item, box, slot) with a key of two: one slot per item and box.
+    kb = KnowledgeBase(NoDecay(), {"in": 2})
+    kb.tell(Fact("in", ("item_1", "box_1", "slot_1")), t_s=0.0, source=Source.OBSERVED)
+    kb.tell(Fact("in", ("item_1", "box_2", "slot_1")), t_s=1.0, source=Source.OBSERVED)
+    changes = kb.tell(Fact("in", ("item_1", "box_1", "slot_2")), t_s=2.0, source=Source.OBSERVED)
+    assert [(c.kind, c.fact.args) for c in changes] == [
+        (ChangeKind.RETRACTED, ("item_1", "box_1", "slot_1")),
+        (ChangeKind.ASSERTED, ("item_1", "box_1", "slot_2")),
+    ]
+    assert len(kb) == 2
+    where = kb.value_of("in", ("item_1", "box_2"))
+    assert where is not None and where.fact.args[2] == "slot_1"
+
+
+def test_a_functional_key_needs_an_argument() -> None:
+    with pytest.raises(ValueError, match="needs >= 1 argument"):
+        KnowledgeBase(NoDecay(), {"on": 0})
 
 
 def test_value_of_checks_key_length() -> None:
@@ -145,7 +172,7 @@ def test_a_decay_model_that_leaves_the_unit_interval_is_an_error() -> None:
         def age_at_threshold(self, initial: float, threshold: float, predicate: str) -> None:
             return None
 
-    kb = KnowledgeBase(Broken())
+    kb = KnowledgeBase(Broken(), FUNCTIONAL)
     kb.tell(on("book_1", "shelf_1"), t_s=0.0, source=Source.OBSERVED)
     with pytest.raises(ValueError, match="outside"):
         kb.confidence(on("book_1", "shelf_1"), 1.0)
@@ -232,7 +259,8 @@ def test_records_round_trip_through_json() -> None:
     kb.tell(on("book_2", "shelf_3"), t_s=84.0, source=Source.OBSERVED)
     kb.tell_not(on("book_3", "shelf_3"), t_s=84.0, source=Source.OBSERVED, reason="covered")
     records = json.loads(json.dumps(kb.to_records()))
-    rebuilt = KnowledgeBase.from_records(records, kb.decay)
+    rebuilt = KnowledgeBase.from_records(records, kb.decay, kb.functional)
+    assert rebuilt.functional == kb.functional
     assert rebuilt.beliefs() == kb.beliefs()
     assert rebuilt.negatives() == kb.negatives()
     assert rebuilt.history() == kb.history()
@@ -322,6 +350,7 @@ def test_invariants_over_random_histories(ops: list[tuple[str, Fact, float, floa
             assert not (kb.belief(f) is not None and kb.negative(f) is not None)
         for book in BOOKS:
             assert sum(kb.belief(on(book, p)) is not None for p in PLACES) <= 1
-    rebuilt = KnowledgeBase.from_records(json.loads(json.dumps(kb.to_records())), kb.decay)
+    records = json.loads(json.dumps(kb.to_records()))
+    rebuilt = KnowledgeBase.from_records(records, kb.decay, kb.functional)
     assert rebuilt.beliefs() == kb.beliefs()
     assert rebuilt.negatives() == kb.negatives()

@@ -10,7 +10,7 @@ import pytest
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.experiments.run import RunContext, run_scenario
 from activeobs.knowledge.base import KnowledgeBase
-from activeobs.knowledge.decay import ExponentialDecay
+from activeobs.knowledge.decay import DecayModel
 from activeobs.knowledge.store import KnowledgeStore
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.durable import DurableKnowledgeHost
@@ -23,7 +23,7 @@ class CrashingChannel:
     call goes to a new host opened from the same store, and the lost call is sent again."""
 
     def __init__(
-        self, template: KnowledgeAgent, store_path: Path, decay: ExponentialDecay, crash_after: int
+        self, template: KnowledgeAgent, store_path: Path, decay: DecayModel, crash_after: int
     ) -> None:
         self._template = template
         self._path = store_path
@@ -35,13 +35,7 @@ class CrashingChannel:
 
     def _make(self, kb: KnowledgeBase | None) -> KnowledgeAgent:
         t = self._template
-        return KnowledgeAgent(
-            kb if kb is not None else t.kb,
-            threshold=t._threshold,
-            watched_objects=t._watched,
-            sighting_confidence=t._sighting_confidence,
-            absence_confidence=t._absence_confidence,
-        )
+        return t if kb is None else t.with_base(kb)
 
     def _open(self) -> DurableKnowledgeHost:
         return DurableKnowledgeHost.open(self._make, KnowledgeStore(self._path), self._decay)
@@ -69,7 +63,7 @@ def test_killing_the_knowledge_agent_mid_run_loses_nothing(
     library_scenario: Scenario, tmp_path: Path, crash_after: int
 ) -> None:
     context = RunContext.for_scenario(library_scenario)
-    decay = ExponentialDecay.from_scenario(library_scenario.knowledge)
+    decay = context.decay()
     expected = run_scenario(library_scenario, "active", context=context)
     channels: list[CrashingChannel] = []
 
@@ -99,10 +93,12 @@ def test_killing_the_knowledge_agent_mid_run_loses_nothing(
 
 
 def test_a_fresh_store_starts_a_fresh_host(tmp_path: Path, library_scenario: Scenario) -> None:
-    decay = ExponentialDecay.from_scenario(library_scenario.knowledge)
+    decay = RunContext.for_scenario(library_scenario).decay()
     store = KnowledgeStore(tmp_path / "new.sqlite")
     host = DurableKnowledgeHost.open(
-        lambda kb: KnowledgeAgent(kb or KnowledgeBase(decay), threshold=0.6, watched_objects=()),
+        lambda kb: KnowledgeAgent(
+            kb or KnowledgeBase(decay), threshold=0.6, locators={}, watched_objects=()
+        ),
         store,
         decay,
     )

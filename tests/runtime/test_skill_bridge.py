@@ -8,8 +8,8 @@ import pytest
 
 from activeobs.core.clock import VirtualClock
 from activeobs.robot.skills import (
-    FetchGoal,
     NavigateGoal,
+    PickGoal,
     ScanGoal,
     SkillGoal,
     SkillResult,
@@ -80,7 +80,7 @@ class Bridge:
 
 @pytest.fixture
 def bridge(library_scenario: Scenario) -> Bridge:
-    sim = make("library", library_scenario)
+    sim = make("world", library_scenario)
     sim.reset(seed=1)
     clock = VirtualClock()
     bus = InProcessBus(clock)
@@ -145,7 +145,7 @@ def test_suspend_and_resume_are_mapped_and_confirmed(bridge: Bridge) -> None:
 
 def test_a_goal_the_backend_refuses_becomes_a_failed_result(bridge: Bridge) -> None:
     a, b = bridge.clients["a"], bridge.clients["b"]
-    b.send(FetchGoal(book="book_1", place="nowhere"))
+    b.send(PickGoal(object="book_1", place="nowhere"))
     bridge.bus.dispatch()  # no exception escapes
     a.send(NavigateGoal(place="shelf_4"))
     b.send(NavigateGoal(place="table_1"))  # one goal at a time: the simulator raises SkillError

@@ -16,26 +16,33 @@ from activeobs.core.errors import ScenarioError
 from activeobs.scenario import Scenario, parse_scenario
 
 TINY_YAML = """\
-schema_version: 1
+schema_version: 2
 name: tiny
 seed: 3
+domain: library
+simulator: world
 world:
   room:
     width_m: 6.0
     height_m: 4.0
-  furniture:
+  place_types:
+    shelf:
+      slots: 5
+      occludes: true
+      surface: face
+  places:
     - name: shelf_a
-      kind: shelf
+      type: shelf
       center: [0.2, 2.0]
       size_m: [0.4, 1.2]
       face: east
     - name: shelf_b
-      kind: shelf
+      type: shelf
       center: [3.0, 3.8]
       size_m: [1.2, 0.4]
       face: south
     - name: table_a
-      kind: table
+      type: table
       center: [4.5, 1.0]
       size_m: [1.0, 0.6]
       face: north
@@ -44,31 +51,31 @@ robot:
   start:
     x_m: 3.0
     y_m: 1.5
-durations:
-  scan_s: 8.0
-books:
+durations_s:
+  verify: 8.0
+objects:
   - name: book_a
+    type: book
     marker_id: 1
-    place: shelf_a
+    at: shelf_a
   - name: book_b
+    type: book
     marker_id: 2
-    place: shelf_b
+    at: shelf_b
 knowledge:
   half_life_s:
     on: 300.0
   prior:
-    - book: book_a
-      place: shelf_a
+    - fact: on(book_a, shelf_a)
       confidence: 0.9
-readers:
+movers:
   events:
     - t_s: 0.0
-      book: book_b
+      object: book_b
       from: shelf_b
       to: shelf_a
 tasks:
-  - book: book_a
-    to: table_a
+  - on(book_a, table_a)
 search_order: [shelf_b, shelf_a]
 """
 

@@ -1,4 +1,4 @@
-"""Geometric checks: furniture, walls, the door, the start pose, access poses, reachability."""
+"""Geometric checks: places, walls, the door, the start pose, access poses, reachability."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from activeobs.core.errors import ScenarioError
 from activeobs.scenario import Scenario, load_scenario
 from activeobs.scenario.layout_checks import AREA_TOL_M2, access_point, check_layout
-from activeobs.scenario.schema import Furniture, FurnitureKind, Side, StartPose
+from activeobs.scenario.schema import Place, Side, StartPose
 
 
 def _error(variant) -> ScenarioError:
@@ -20,23 +20,23 @@ def _error(variant) -> ScenarioError:
     return caught.value
 
 
-def test_overlapping_furniture(make_variant) -> None:
+def test_overlapping_places(make_variant) -> None:
     variant = make_variant(("center: [4.5, 1.0]", "center: [3.0, 3.4]"))
     problem = variant.problem(
-        _error(variant), variant.line_of("center: [3.0, 3.4]"), "world.furniture[2].center"
+        _error(variant), variant.line_of("center: [3.0, 3.4]"), "world.places[2].center"
     )
     # table_a spans y 3.1..3.7 and x 2.5..3.5; shelf_b spans y 3.6..4.0 and x 2.4..3.6.
     assert problem.endswith(
-        "table_a overlaps shelf_b (world.furniture[1]) by 0.1 m²; expected furniture not to overlap"
+        "table_a overlaps shelf_b (world.places[1]) by 0.1 m²; expected places not to overlap"
     )
 
 
-def test_touching_furniture_is_fine(make_variant) -> None:
+def test_touching_places_are_fine(make_variant) -> None:
     # table_a's top edge at y 1.3 touches a new table's bottom edge.
     variant = make_variant(
         (
             "robot:\n",
-            "    - {name: table_b, kind: table, center: [4.5, 1.6], size_m: [1.0, 0.6], "
+            "    - {name: table_b, type: table, center: [4.5, 1.6], size_m: [1.0, 0.6], "
             "face: east}\nrobot:\n",
         ),
     )
@@ -49,10 +49,10 @@ def test_touching_furniture_is_fine(make_variant) -> None:
     ]
 
 
-def test_furniture_outside_the_room(make_variant) -> None:
+def test_place_outside_the_room(make_variant) -> None:
     variant = make_variant(("center: [0.2, 2.0]", "center: [0.1, 2.0]"))
     problem = variant.problem(
-        _error(variant), variant.line_of("center: [0.1, 2.0]"), "world.furniture[0].center"
+        _error(variant), variant.line_of("center: [0.1, 2.0]"), "world.places[0].center"
     )
     assert problem.endswith(
         "expected shelf_a inside the room (x 0..6 m, y 0..4 m), but it spans "
@@ -60,25 +60,25 @@ def test_furniture_outside_the_room(make_variant) -> None:
     )
 
 
-def test_furniture_overlapping_a_wall(make_variant) -> None:
+def test_place_overlapping_a_wall(make_variant) -> None:
     variant = make_variant(
-        ("  furniture:\n", "  walls:\n    - {start: [4.5, 0.0], end: [4.5, 1.5]}\n  furniture:\n")
+        ("  places:\n", "  walls:\n    - {start: [4.5, 0.0], end: [4.5, 1.5]}\n  places:\n")
     )
     error = _error(variant)
     problem = variant.problem(
-        error, variant.line_of("center: [4.5, 1.0]"), "world.furniture[2].center"
+        error, variant.line_of("center: [4.5, 1.0]"), "world.places[2].center"
     )
     assert problem.endswith(
-        "table_a overlaps world.walls[0] by 0.06 m²; expected furniture clear of walls"
+        "table_a overlaps world.walls[0] by 0.06 m²; expected places clear of walls"
     )
 
 
 def test_wall_outside_the_room_and_zero_length_wall(make_variant) -> None:
     variant = make_variant(
         (
-            "  furniture:\n",
+            "  places:\n",
             "  walls:\n    - {start: [1.0, 3.0], end: [1.0, 5.0]}\n"
-            "    - {start: [2.0, 2.0], end: [2.0, 2.0]}\n  furniture:\n",
+            "    - {start: [2.0, 2.0], end: [2.0, 2.0]}\n  places:\n",
         )
     )
     error = _error(variant)
@@ -96,7 +96,7 @@ def test_start_pose_inside_a_shelf(make_variant) -> None:
     assert problem.endswith("the start pose (0.20, 2.00) is inside shelf_a")
 
 
-def test_start_pose_too_close_to_furniture(make_variant) -> None:
+def test_start_pose_too_close_to_a_place(make_variant) -> None:
     variant = make_variant(("    x_m: 3.0\n    y_m: 1.5", "    x_m: 0.6\n    y_m: 2.0"))
     problem = variant.problem(_error(variant), variant.line_of("  start:"), "robot.start")
     assert problem.endswith(
@@ -123,7 +123,7 @@ def test_start_pose_against_the_outer_wall(make_variant) -> None:
 def test_access_pose_outside_the_room(make_variant) -> None:
     variant = make_variant(("      face: east", "      face: west"))
     problem = variant.problem(
-        _error(variant), variant.line_of("face: west"), "world.furniture[0].face"
+        _error(variant), variant.line_of("face: west"), "world.places[0].face"
     )
     assert problem.endswith(
         "shelf_a faces west, but its access pose (-0.70, 2.00) is outside the room "
@@ -131,16 +131,16 @@ def test_access_pose_outside_the_room(make_variant) -> None:
     )
 
 
-def test_access_pose_blocked_by_other_furniture(make_variant) -> None:
+def test_access_pose_blocked_by_another_place(make_variant) -> None:
     variant = make_variant(
         (
             "robot:\n",
-            "    - {name: table_b, kind: table, center: [1.3, 2.0], size_m: [0.4, 0.4], "
+            "    - {name: table_b, type: table, center: [1.3, 2.0], size_m: [0.4, 0.4], "
             "face: east}\nrobot:\n",
         ),
     )
     error = _error(variant)
-    problem = variant.problem(error, variant.line_of("      face: east"), "world.furniture[0].face")
+    problem = variant.problem(error, variant.line_of("      face: east"), "world.places[0].face")
     assert problem.endswith(
         "shelf_a faces east, but its access pose (1.10, 2.00) is inside table_b"
     )
@@ -148,10 +148,10 @@ def test_access_pose_blocked_by_other_furniture(make_variant) -> None:
 
 def test_access_pose_cut_off_by_a_wall(make_variant) -> None:
     variant = make_variant(
-        ("  furniture:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 4.0]}\n  furniture:\n")
+        ("  places:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 4.0]}\n  places:\n")
     )
     problem = variant.problem(
-        _error(variant), variant.line_of("      face: east"), "world.furniture[0].face"
+        _error(variant), variant.line_of("      face: east"), "world.places[0].face"
     )
     assert problem.endswith(
         "the access pose of shelf_a (1.10, 2.00) cannot be reached from the start pose; "
@@ -162,11 +162,11 @@ def test_access_pose_cut_off_by_a_wall(make_variant) -> None:
 def test_passage_narrower_than_the_robot(make_variant) -> None:
     # A wall with a 0.5 m gap at the top: the 0.6 m robot cannot pass.
     variant = make_variant(
-        ("  furniture:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 3.5]}\n  furniture:\n")
+        ("  places:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 3.5]}\n  places:\n")
     )
     assert any("shelf_a (1.10, 2.00) cannot be reached" in p for p in _error(variant).problems)
     wider = make_variant(
-        ("  furniture:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 2.8]}\n  furniture:\n"),
+        ("  places:\n", "  walls:\n    - {start: [2.0, 0.0], end: [2.0, 2.8]}\n  places:\n"),
         name="wider.yaml",
     )
     assert load_scenario(wider.path).world.walls[0].end == (2.0, 2.8)
@@ -183,12 +183,12 @@ def test_door_must_fit_in_the_south_wall(make_variant) -> None:
 
 def test_access_point_is_in_front_of_the_face_centre(tiny_scenario: Scenario) -> None:
     robot = tiny_scenario.robot  # radius 0.3, default standoff 0.4
-    shelf_b = tiny_scenario.furniture_named("shelf_b")  # centre (3.0, 3.8), depth 0.4, south
+    shelf_b = tiny_scenario.world.place_named("shelf_b")  # centre (3.0, 3.8), depth 0.4, south
     assert access_point(shelf_b, robot) == pytest.approx((3.0, 3.8 - 0.2 - 0.4 - 0.3))
 
 
-def _with_furniture(scenario: Scenario, extra: Furniture) -> Scenario:
-    world = scenario.world.model_copy(update={"furniture": (*scenario.world.furniture, extra)})
+def _with_place(scenario: Scenario, extra: Place) -> Scenario:
+    world = scenario.world.model_copy(update={"places": (*scenario.world.places, extra)})
     return scenario.model_copy(update={"world": world})
 
 
@@ -206,11 +206,9 @@ def _overlap_m(a0: float, a1: float, b0: float, b1: float) -> float:
 def test_overlap_is_reported_exactly_when_rectangles_overlap(
     tiny_scenario: Scenario, x: float, y: float, sx: float, sy: float
 ) -> None:
-    extra = Furniture(
-        name="table_x", kind=FurnitureKind.TABLE, center=(x, y), size_m=(sx, sy), face=Side.NORTH
-    )
-    problems = check_layout(_with_furniture(tiny_scenario, extra))
-    loc = ("world", "furniture", len(tiny_scenario.world.furniture), "center")
+    extra = Place(name="table_x", type="table", center=(x, y), size_m=(sx, sy), face=Side.NORTH)
+    problems = check_layout(_with_place(tiny_scenario, extra))
+    loc = ("world", "places", len(tiny_scenario.world.places), "center")
     reported = {
         p.message.split(" overlaps ")[1].split(" ")[0]
         for p in problems
@@ -219,7 +217,7 @@ def test_overlap_is_reported_exactly_when_rectangles_overlap(
     # Independent oracle: the overlap of axis-aligned rectangles is the product of the overlaps
     # of their intervals; touching (zero area) is allowed.
     expected = set()
-    for item in tiny_scenario.world.furniture:
+    for item in tiny_scenario.world.places:
         (cx, cy), (wx, wy) = item.center, item.size_m
         area_m2 = _overlap_m(x - sx / 2, x + sx / 2, cx - wx / 2, cx + wx / 2) * _overlap_m(
             y - sy / 2, y + sy / 2, cy - wy / 2, cy + wy / 2
@@ -230,7 +228,7 @@ def test_overlap_is_reported_exactly_when_rectangles_overlap(
     assert reported == expected
 
 
-def _rect_distance(px: float, py: float, item: Furniture) -> float:
+def _rect_distance(px: float, py: float, item: Place) -> float:
     (cx, cy), (wx, wy) = item.center, item.size_m
     dx = max(abs(px - cx) - wx / 2, 0.0)
     dy = max(abs(py - cy) - wy / 2, 0.0)
@@ -248,7 +246,7 @@ def test_start_problems_exactly_when_the_robot_does_not_fit(
     radius = scenario.robot.radius_m
     clearance = min(
         min(x, 6.0 - x, y, 4.0 - y),
-        *(_rect_distance(x, y, f) for f in scenario.world.furniture),
+        *(_rect_distance(x, y, f) for f in scenario.world.places),
     )
     if abs(clearance - radius) < 1e-6:
         return  # on the boundary: either answer is right

@@ -1,35 +1,40 @@
 # Prior knowledge is correct and fresh, and no reader moves a book: there is nothing to observe.
 # Two shelves on the west and east walls, a third on the north wall, one table in the middle.
-schema_version: 1
+schema_version: 2
 name: no_moves
 description: Two deliveries; every book is where the robot believes, seen just now.
 seed: 3
+domain: library
+simulator: world
 
 world:
   room: {width_m: 9.0, height_m: 6.0, door_x_m: 4.5, door_width_m: 1.2}
-  furniture:
-    - {name: shelf_a, kind: shelf, center: [0.2, 3.0], size_m: [0.4, 1.2], face: east}
-    - {name: shelf_b, kind: shelf, center: [8.8, 3.0], size_m: [0.4, 1.2], face: west}
-    - {name: shelf_c, kind: shelf, center: [4.5, 5.8], size_m: [1.2, 0.4], face: south}
-    - {name: table_a, kind: table, center: [4.5, 2.5], size_m: [1.2, 0.8], face: south}
+  place_types:
+    shelf: {slots: 5, occludes: true, surface: face}
+    table: {slots: 3, occludes: false, surface: top}
+  places:
+    - {name: shelf_a, type: shelf, center: [0.2, 3.0], size_m: [0.4, 1.2], face: east}
+    - {name: shelf_b, type: shelf, center: [8.8, 3.0], size_m: [0.4, 1.2], face: west}
+    - {name: shelf_c, type: shelf, center: [4.5, 5.8], size_m: [1.2, 0.4], face: south}
+    - {name: table_a, type: table, center: [4.5, 2.5], size_m: [1.2, 0.8], face: south}
 
 robot:
   start: {x_m: 4.5, y_m: 0.8, yaw_deg: 90.0}
   standoff_m: 0.5
 
-books:
-  - {name: book_1, marker_id: 1, place: shelf_a}
-  - {name: book_2, marker_id: 2, place: shelf_b}
+objects:
+  - {name: book_1, type: book, marker_id: 1, at: shelf_a}
+  - {name: book_2, type: book, marker_id: 2, at: shelf_b}
 
 knowledge:
   threshold: 0.6
   half_life_s: {on: 600.0}
   prior:
-    - {book: book_1, place: shelf_a, confidence: 0.95, age_s: 0.0}
-    - {book: book_2, place: shelf_b, confidence: 0.95, age_s: 0.0}
+    - {fact: "on(book_1, shelf_a)", confidence: 0.95, age_s: 0.0}
+    - {fact: "on(book_2, shelf_b)", confidence: 0.95, age_s: 0.0}
 
 tasks:
-  - {book: book_1, to: table_a}
-  - {book: book_2, to: table_a}
+  - on(book_1, table_a)
+  - on(book_2, table_a)
 
 search_order: [shelf_b, shelf_c, shelf_a]

@@ -1,4 +1,5 @@
-"""Fixtures for the simulator tests: scenario variants and a helper to run a goal to its end."""
+"""Fixtures for the simulator tests: the library and a small ward of people and parcels,
+scenario variants, and a helper to run a goal to its end."""
 
 from __future__ import annotations
 
@@ -13,16 +14,17 @@ import shapely
 
 from activeobs.robot.skills import SkillGoal, SkillResult
 from activeobs.scenario import Scenario
-from activeobs.sim import LibrarySim
+from activeobs.sim import WorldSim
 
-Runner = Callable[[LibrarySim, SkillGoal], SkillResult]
+Runner = Callable[[WorldSim, SkillGoal], SkillResult]
 
 
-def variant(scenario: Scenario, **sections: dict[str, Any]) -> Scenario:
-    """`scenario` with some sections' fields replaced, validated again."""
+def variant(scenario: Scenario, **sections: Any) -> Scenario:
+    """`scenario` with some sections' fields replaced (a dict section is updated, anything
+    else replaced), validated again."""
     data = scenario.model_dump(by_alias=True)
     for section, fields in sections.items():
-        if isinstance(data.get(section), dict):
+        if isinstance(data.get(section), dict) and isinstance(fields, dict):
             data[section].update(fields)
         else:
             data[section] = fields
@@ -38,10 +40,67 @@ def make_variant() -> Callable[..., Scenario]:
 def library_scenario(library_scenario: Scenario) -> Scenario:
     """The default library without its duration jitter: these tests check exact durations.
     (Jitter has tests of its own, which switch it on explicitly.)"""
-    return variant(library_scenario, durations={"jitter_fraction": 0.0})
+    return variant(library_scenario, simulation={"jitter_fraction": 0.0})
 
 
-def run_goal(sim: LibrarySim, goal: SkillGoal) -> SkillResult:
+# -- a ward: people in rooms, parcels on racks ---------------------------------------------------
+
+
+def _place(
+    name: str, type_: str, center: tuple[float, float], size: tuple[float, float], face: str
+) -> dict[str, Any]:
+    return {"name": name, "type": type_, "center": center, "size_m": size, "face": face}
+
+
+def ward(**overrides: Any) -> Scenario:
+    """A 12 m x 8 m ward, no jitter. Two rooms on the north side (two slots each, objects on
+    their top), where patient_1 and patient_2 stand; two racks holding parcels on their face:
+    rack_1 in the north-east (parcel_1 and parcel_2), rack_2 in the south-east (empty).
+
+    The simulator needs no domain: which objects are people is the scenario's business."""
+    data: dict[str, Any] = {
+        "name": "ward",
+        "seed": 3,
+        "world": {
+            "room": {"width_m": 12.0, "height_m": 8.0},
+            "place_types": {
+                "room": {"slots": 2, "occludes": False, "surface": "top"},
+                "rack": {"slots": 3, "occludes": True, "surface": "face"},
+            },
+            "places": [
+                _place("room_1", "room", (2.0, 6.5), (1.6, 1.0), "south"),
+                _place("room_2", "room", (6.0, 6.5), (1.6, 1.0), "south"),
+                _place("rack_1", "rack", (10.0, 7.6), (1.2, 0.4), "south"),
+                _place("rack_2", "rack", (10.0, 0.4), (1.2, 0.4), "north"),
+            ],
+        },
+        "robot": {"radius_m": 0.3, "standoff_m": 0.5, "start": {"x_m": 6.0, "y_m": 3.0}},
+        "simulation": {"jitter_fraction": 0.0, "absent_attempt_s": 15.0},
+        "objects": [
+            {"name": "patient_1", "type": "patient", "marker_id": 11, "at": "room_1"},
+            {"name": "patient_2", "type": "patient", "marker_id": 12, "at": "room_2"},
+            {"name": "parcel_1", "type": "parcel", "marker_id": 21, "at": "rack_1"},
+            {"name": "parcel_2", "type": "parcel", "marker_id": 22, "at": "rack_1"},
+        ],
+        "tasks": ["delivered(parcel_1, patient_1)"],
+    }
+    for section, fields in overrides.items():
+        if isinstance(data.get(section), dict) and isinstance(fields, dict):
+            data[section] = data[section] | fields
+        else:
+            data[section] = fields
+    return Scenario.model_validate(data)
+
+
+@pytest.fixture(scope="session")
+def make_ward() -> Callable[..., Scenario]:
+    return ward
+
+
+# -- running goals ---------------------------------------------------------------------------
+
+
+def run_goal(sim: WorldSim, goal: SkillGoal) -> SkillResult:
     """Send `goal` and step exactly to each next event until its result arrives."""
     goal_id = sim.send_goal(goal)
     for _ in range(10_000):
@@ -60,8 +119,8 @@ def run() -> Runner:
 
 
 @pytest.fixture
-def sim(library_scenario: Scenario) -> LibrarySim:
-    return LibrarySim(library_scenario)
+def sim(library_scenario: Scenario) -> WorldSim:
+    return WorldSim(library_scenario)
 
 
 def _dense_points(trajectory: list[tuple[float, float, float]], step_m: float) -> np.ndarray:
@@ -73,7 +132,7 @@ def _dense_points(trajectory: list[tuple[float, float, float]], step_m: float) -
     return np.vstack(points)
 
 
-def check_clearance(sim: LibrarySim, step_m: float = 0.01) -> None:
+def check_clearance(sim: WorldSim, step_m: float = 0.01) -> None:
     """The executed trajectory, sampled every `step_m`, keeps the robot radius from every
     obstacle and from the room's walls."""
     radius_m = sim.scenario.robot.radius_m
@@ -90,5 +149,5 @@ def check_clearance(sim: LibrarySim, step_m: float = 0.01) -> None:
 
 
 @pytest.fixture(scope="session")
-def assert_clearance() -> Callable[[LibrarySim], None]:
+def assert_clearance() -> Callable[[WorldSim], None]:
     return check_clearance

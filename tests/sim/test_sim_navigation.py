@@ -9,19 +9,19 @@ from hypothesis import strategies as st
 
 from activeobs.robot.skills import NavigateGoal, SkillFeedback, SkillGoal, SkillResult, SkillState
 from activeobs.scenario import Scenario
-from activeobs.sim import LibrarySim
+from activeobs.sim import WorldSim
 from activeobs.world.motion import MotionModel, NavigationEstimator
 from activeobs.world.pose import Pose2D, wrap_angle
 
-Runner = Callable[[LibrarySim, SkillGoal], SkillResult]
+Runner = Callable[[WorldSim, SkillGoal], SkillResult]
 
 
 @pytest.fixture(scope="module")
-def shared_sim(library_scenario: Scenario) -> LibrarySim:
-    return LibrarySim(library_scenario)
+def shared_sim(library_scenario: Scenario) -> WorldSim:
+    return WorldSim(library_scenario)
 
 
-def estimator(sim: LibrarySim) -> NavigationEstimator:
+def estimator(sim: WorldSim) -> NavigationEstimator:
     return NavigationEstimator(
         sim.floorplan, sim.planner, MotionModel.from_scenario(sim.scenario.robot)
     )
@@ -34,9 +34,9 @@ def estimator(sim: LibrarySim) -> NavigationEstimator:
     yaw=st.floats(-math.pi, math.pi),
 )
 def test_navigation_never_enters_furniture_or_walls(
-    shared_sim: LibrarySim,
+    shared_sim: WorldSim,
     run: Runner,
-    assert_clearance: Callable[[LibrarySim], None],
+    assert_clearance: Callable[[WorldSim], None],
     x: float,
     y: float,
     yaw: float,
@@ -61,7 +61,7 @@ def test_navigation_never_enters_furniture_or_walls(
     assert_clearance(shared_sim)
 
 
-def test_navigate_to_a_place_ends_at_its_access_pose(sim: LibrarySim, run: Runner) -> None:
+def test_navigate_to_a_place_ends_at_its_access_pose(sim: WorldSim, run: Runner) -> None:
     access = sim.floorplan.place("table_4").access_pose
     path = sim.planner.plan(sim.pose().xy(), access.xy())
     expected_s = estimator(sim).to_place_s(sim.pose(), "table_4")
@@ -76,7 +76,7 @@ def test_navigate_to_a_place_ends_at_its_access_pose(sim: LibrarySim, run: Runne
 
 
 def test_unreachable_goal_fails_at_once_with_the_reason(
-    sim: LibrarySim, make_variant: Callable[..., Scenario]
+    sim: WorldSim, make_variant: Callable[..., Scenario]
 ) -> None:
     goal_id = sim.send_goal(NavigateGoal(pose=Pose2D(2.8, 4.8)))
     assert sim.state(goal_id) is SkillState.FAILED
@@ -96,7 +96,7 @@ def test_goal_in_a_walled_off_corner_fails_without_hanging(
         {"start": [12.0, 1.6], "end": [16.0, 1.6], "thickness_m": 0.1},
     ]
     boxed = make_variant(library_scenario, world={"walls": walls})
-    sim = LibrarySim(boxed)
+    sim = WorldSim(boxed)
     result = run(sim, NavigateGoal(pose=Pose2D(14.0, 0.8)))
     assert result.state is SkillState.FAILED
     start = boxed.robot.start
@@ -105,7 +105,7 @@ def test_goal_in_a_walled_off_corner_fails_without_hanging(
     )
 
 
-def test_feedback_reports_progress_at_the_requested_time(sim: LibrarySim) -> None:
+def test_feedback_reports_progress_at_the_requested_time(sim: WorldSim) -> None:
     goal_id = sim.send_goal(NavigateGoal(place="shelf_4"))
     distances = []
     for t_s in (1.0, 2.5, 7.0, 12.0):

@@ -12,13 +12,15 @@ from activeobs.robot.skills import (
     SkillResult,
     SkillState,
 )
-from activeobs.sim import LibrarySim
+from activeobs.sim import WorldSim
 from activeobs.world.pose import Pose2D
 
-Runner = Callable[[LibrarySim, SkillGoal], SkillResult]
+Runner = Callable[[WorldSim, SkillGoal], SkillResult]
+
+SCAN_S = 8.0
 
 
-def finish(sim: LibrarySim, goal_id: str) -> SkillResult:
+def finish(sim: WorldSim, goal_id: str) -> SkillResult:
     while sim.state(goal_id) is SkillState.ACTIVE:
         next_s = sim.next_event_s()
         assert next_s is not None
@@ -28,7 +30,7 @@ def finish(sim: LibrarySim, goal_id: str) -> SkillResult:
 
 
 def test_suspend_detour_and_resume_add_up(
-    sim: LibrarySim, run: Runner, assert_clearance: Callable[[LibrarySim], None]
+    sim: WorldSim, run: Runner, assert_clearance: Callable[[WorldSim], None]
 ) -> None:
     goal_id = sim.send_goal(NavigateGoal(place="shelf_6"))
     sim.advance(20.0)
@@ -42,7 +44,7 @@ def test_suspend_detour_and_resume_add_up(
     sim.poll()
 
     detour = run(sim, NavigateGoal(pose=Pose2D(10.0, 5.0, 0.0)))
-    scan = run(sim, ScanGoal("table_3"))
+    scan = run(sim, ScanGoal("table_3", SCAN_S))
     assert scan.state is SkillState.SUCCEEDED
 
     sim.resume(goal_id)
@@ -60,8 +62,8 @@ def test_suspend_detour_and_resume_add_up(
     assert_clearance(sim)
 
 
-def test_only_an_active_navigation_can_be_suspended(sim: LibrarySim) -> None:
-    scan_id = sim.send_goal(ScanGoal(None))
+def test_only_an_active_navigation_can_be_suspended(sim: WorldSim) -> None:
+    scan_id = sim.send_goal(ScanGoal(None, SCAN_S))
     with pytest.raises(SkillError, match="only navigation can be suspended"):
         sim.suspend(scan_id)
     sim.advance(10.0)
@@ -70,14 +72,14 @@ def test_only_an_active_navigation_can_be_suspended(sim: LibrarySim) -> None:
     sim.suspend(nav_id)
     with pytest.raises(SkillError, match="not active"):
         sim.suspend(nav_id)
-    other_id = sim.send_goal(ScanGoal(None))
+    other_id = sim.send_goal(ScanGoal(None, SCAN_S))
     with pytest.raises(SkillError, match="one goal at a time"):
         sim.resume(nav_id)
     with pytest.raises(SkillError, match="not suspended"):
         sim.resume(other_id)
 
 
-def test_cancel_stops_the_robot_where_it_is(sim: LibrarySim) -> None:
+def test_cancel_stops_the_robot_where_it_is(sim: WorldSim) -> None:
     goal_id = sim.send_goal(NavigateGoal(place="table_1"))
     sim.advance(10.0)
     here = sim.pose()
@@ -89,7 +91,7 @@ def test_cancel_stops_the_robot_where_it_is(sim: LibrarySim) -> None:
     assert sim.ground_truth.odometry_m() == pytest.approx(result.distance_m)
 
 
-def test_cancel_a_suspended_navigation(sim: LibrarySim) -> None:
+def test_cancel_a_suspended_navigation(sim: WorldSim) -> None:
     goal_id = sim.send_goal(NavigateGoal(place="table_1"))
     sim.advance(4.0)
     sim.suspend(goal_id)

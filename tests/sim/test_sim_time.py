@@ -1,3 +1,5 @@
+"""Virtual time: events at their exact times, what advance returns, and refused requests."""
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -5,8 +7,10 @@ from collections.abc import Callable
 import pytest
 
 from activeobs.robot.skills import (
-    FetchGoal,
+    FailureKind,
     NavigateGoal,
+    PickGoal,
+    PlaceGoal,
     ScanGoal,
     SkillError,
     SkillFeedback,
@@ -15,25 +19,27 @@ from activeobs.robot.skills import (
     SkillState,
 )
 from activeobs.scenario import Scenario
-from activeobs.sim import LibrarySim
+from activeobs.sim import WorldSim
 from activeobs.world.pose import Pose2D
 
-Runner = Callable[[LibrarySim, SkillGoal], SkillResult]
+Runner = Callable[[WorldSim, SkillGoal], SkillResult]
+
+SCAN_S, FETCH_S = 8.0, 25.0  # the library's durations_s, as its agents pass them
 
 
-def test_a_skill_ending_inside_the_interval_ends_at_its_exact_time(sim: LibrarySim) -> None:
-    goal_id = sim.send_goal(ScanGoal(None))
-    assert sim.next_event_s() == 8.0
+def test_a_skill_ending_inside_the_interval_ends_at_its_exact_time(sim: WorldSim) -> None:
+    goal_id = sim.send_goal(ScanGoal(None, SCAN_S))
+    assert sim.next_event_s() == SCAN_S
     events = sim.advance(20.0)
     [result] = events
     assert isinstance(result, SkillResult)
-    assert (result.goal_id, result.t_s, result.elapsed_s) == (goal_id, 8.0, 8.0)
+    assert (result.goal_id, result.t_s, result.elapsed_s) == (goal_id, SCAN_S, SCAN_S)
     assert sim.now_s == 20.0
-    assert sim.next_event_s() is None  # no goal, no readers
+    assert sim.next_event_s() is None  # no goal, no movers
     assert sim.advance(30.0) == []  # nothing active: no feedback
 
 
-def test_advance_and_poll_see_the_same_events(sim: LibrarySim) -> None:
+def test_advance_and_poll_see_the_same_events(sim: WorldSim) -> None:
     sim.send_goal(NavigateGoal(place="table_1"))
     returned = sim.advance(3.0) + sim.advance(200.0)
     assert [type(e) for e in returned] == [SkillFeedback, SkillResult]
@@ -41,8 +47,8 @@ def test_advance_and_poll_see_the_same_events(sim: LibrarySim) -> None:
     assert sim.poll() == []
 
 
-def test_advance_also_returns_results_emitted_by_send_goal_and_cancel(sim: LibrarySim) -> None:
-    failed = sim.send_goal(FetchGoal("book_1", "shelf_1"))  # not at shelf_1
+def test_advance_also_returns_results_emitted_by_send_goal_and_cancel(sim: WorldSim) -> None:
+    failed = sim.send_goal(PickGoal("book_1", "shelf_1", FETCH_S))  # not at shelf_1
     canceled = sim.send_goal(NavigateGoal(place="table_1"))
     sim.advance(2.0)
     sim.cancel(canceled)
@@ -53,63 +59,72 @@ def test_advance_also_returns_results_emitted_by_send_goal_and_cancel(sim: Libra
     assert sim.state(failed) is SkillState.FAILED
 
 
-def test_step_is_advance_by_a_duration(sim: LibrarySim) -> None:
-    sim.send_goal(ScanGoal(None))
+def test_step_is_advance_by_a_duration(sim: WorldSim) -> None:
+    sim.send_goal(ScanGoal(None, SCAN_S))
     sim.step(3.0)
     sim.step(3.0)
     assert sim.now_s == 6.0
     [result] = sim.step(3.0)
-    assert isinstance(result, SkillResult) and result.t_s == 8.0
+    assert isinstance(result, SkillResult) and result.t_s == SCAN_S
 
 
-def test_time_cannot_go_back(sim: LibrarySim) -> None:
+def test_time_cannot_go_back(sim: WorldSim) -> None:
     sim.advance(5.0)
     with pytest.raises(ValueError, match="cannot go back"):
         sim.advance(4.0)
     assert sim.advance(5.0) == []
 
 
-def test_reader_events_happen_at_their_exact_time(
+def test_mover_events_happen_at_their_exact_time(
     library_scenario: Scenario, make_variant: Callable[..., Scenario]
 ) -> None:
-    events = [{"t_s": 12.5, "book": "book_1", "from": "shelf_1", "to": "shelf_4"}]
-    sim = LibrarySim(make_variant(library_scenario, readers={"events": events}))
+    events = [{"t_s": 12.5, "object": "book_1", "from": "shelf_1", "to": "shelf_4"}]
+    sim = WorldSim(make_variant(library_scenario, movers={"events": events}))
     assert sim.next_event_s() == 12.5
     sim.advance(12.0)
-    assert sim.ground_truth.book_places()["book_1"] == "shelf_1"
+    assert sim.ground_truth.object_places()["book_1"] == "shelf_1"
     sim.advance(40.0)
-    assert sim.ground_truth.book_places()["book_1"] == "shelf_4"
-    [move] = [r for r in sim.event_log() if r["event"] == "reader_move"]
+    assert sim.ground_truth.object_places()["book_1"] == "shelf_4"
+    [move] = [r for r in sim.event_log() if r["event"] == "mover_move"]
     assert move["t_s"] == 12.5 and move["to"] == "shelf_4"
 
 
-def test_a_reader_taking_the_book_as_the_fetch_ends_wins(
+def test_a_mover_taking_the_book_as_the_pick_ends_wins(
     library_scenario: Scenario, make_variant: Callable[..., Scenario], run: Runner
 ) -> None:
-    sim = LibrarySim(library_scenario)
+    sim = WorldSim(library_scenario)
     arrive_s = run(sim, NavigateGoal(place="shelf_1")).t_s
-    fetch_end_s = arrive_s + library_scenario.durations.fetch_s
-    events = [{"t_s": fetch_end_s, "book": "book_1", "from": "shelf_1", "to": "shelf_4"}]
-    sim = LibrarySim(make_variant(library_scenario, readers={"events": events}))
+    pick_end_s = arrive_s + FETCH_S
+    events = [{"t_s": pick_end_s, "object": "book_1", "from": "shelf_1", "to": "shelf_4"}]
+    sim = WorldSim(make_variant(library_scenario, movers={"events": events}))
     run(sim, NavigateGoal(place="shelf_1"))
-    result = run(sim, FetchGoal("book_1", "shelf_1"))
-    assert result.state is SkillState.FAILED
-    assert result.reason == "book_1 was taken from shelf_1 during the fetch"
-    assert result.t_s == fetch_end_s
+    result = run(sim, PickGoal("book_1", "shelf_1", FETCH_S))
+    assert (result.state, result.failure) == (SkillState.FAILED, FailureKind.ABSENT)
+    assert result.reason == "book_1 was taken from shelf_1 during the pick"
+    assert result.t_s == pick_end_s
+    assert sim.ground_truth.object_places()["book_1"] == "shelf_4"
 
 
-def test_requests_the_backend_cannot_accept(sim: LibrarySim) -> None:
-    sim.send_goal(ScanGoal(None))
+def test_requests_the_backend_cannot_accept(sim: WorldSim) -> None:
+    sim.send_goal(ScanGoal(None, SCAN_S))
     with pytest.raises(SkillError, match="one goal at a time"):
-        sim.send_goal(ScanGoal(None))
+        sim.send_goal(ScanGoal(None, SCAN_S))
     sim.advance(10.0)
     with pytest.raises(SkillError, match="unknown goal id"):
         sim.state("g99")
     with pytest.raises(SkillError, match="exactly one of place and pose"):
         sim.send_goal(NavigateGoal(place="table_1", pose=Pose2D(1.0, 1.0)))
+    with pytest.raises(SkillError, match="exactly one of place and pose"):
+        sim.send_goal(NavigateGoal())
     with pytest.raises(SkillError, match="unknown place 'desk'"):
         sim.send_goal(NavigateGoal(place="desk"))
-    with pytest.raises(SkillError, match="unknown book 'book_9'"):
-        sim.send_goal(FetchGoal("book_9", "shelf_1"))
+    with pytest.raises(SkillError, match="unknown place 'desk'"):
+        sim.send_goal(ScanGoal("desk", SCAN_S))
+    with pytest.raises(SkillError, match="unknown object 'book_9'"):
+        sim.send_goal(PickGoal("book_9", "shelf_1", FETCH_S))
+    with pytest.raises(SkillError, match="unknown object or person 'reader_1'"):
+        sim.send_goal(PlaceGoal("table_1", "book_1", recipient="reader_1"))
     with pytest.raises(SkillError, match="already ended"):
         sim.cancel("g1")
+    # A refused goal leaves no trace: the next one gets the next id.
+    assert sim.send_goal(ScanGoal(None, SCAN_S)) == "g2"

@@ -17,15 +17,15 @@ from matplotlib.text import Annotation
 
 from activeobs.experiments.experiment import RunRecord, load_records, run_experiment
 from activeobs.scenario import Scenario, load_scenario
-from activeobs.scenario.schema import Readers
-from activeobs.sim import LibrarySim
+from activeobs.scenario.schema import Movers
+from activeobs.sim import WorldSim
 from activeobs.viz.figures import (
     KIND_COLOURS,
     BehaviorSpan,
     TraceView,
     direction_arrows,
     first_runs,
-    initial_book_places,
+    initial_object_places,
     make_figures,
     read_trace_view,
     timeline_figure,
@@ -67,7 +67,7 @@ def views(experiment: Path, records: list[RunRecord]) -> dict[str, TraceView]:
 
 
 def test_initial_places_apply_the_moves_at_t0(library_scenario: Scenario) -> None:
-    assert initial_book_places(library_scenario) == {
+    assert initial_object_places(library_scenario) == {
         "book_1": "shelf_1",
         "book_2": "shelf_3",
         "book_3": "shelf_6",
@@ -94,11 +94,11 @@ def test_initial_places_are_the_simulators_at_t0(
 ) -> None:
     """Whatever the reader events (chains, stale `from` places, later moves), the figures put
     the books where the simulator has them when the run starts."""
-    events = [{"t_s": t, "book": b, "from": f, "to": to} for t, b, f, to in moves]
-    changed = scenario.model_copy(update={"readers": Readers.model_validate({"events": events})})
-    sim = LibrarySim(changed)
+    events = [{"t_s": t, "object": b, "from": f, "to": to} for t, b, f, to in moves]
+    changed = scenario.model_copy(update={"movers": Movers.model_validate({"events": events})})
+    sim = WorldSim(changed)
     sim.reset()
-    assert initial_book_places(changed) == sim.ground_truth.book_places()
+    assert initial_object_places(changed) == sim.ground_truth.object_places()
 
 
 def test_trace_view_reads_suspensions_scans_and_outcomes(views: dict[str, TraceView]) -> None:

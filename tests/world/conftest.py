@@ -12,6 +12,12 @@ from activeobs.world.floorplan import FloorPlan
 from activeobs.world.paths import PathPlanner
 from activeobs.world.visibility import CameraModel
 
+# Shelves hold objects along their face and block the camera; tables hold them on their top.
+PLACE_TYPES: dict[str, Any] = {
+    "shelf": {"slots": 5, "occludes": True, "surface": "face"},
+    "table": {"slots": 3, "occludes": False, "surface": "top"},
+}
+
 
 def small_room(**overrides: Any) -> Scenario:
     """A 10 m x 8 m room: shelf_a on the west wall facing east, shelf_b free-standing in the
@@ -22,24 +28,25 @@ def small_room(**overrides: Any) -> Scenario:
         "world": {
             "room": {"width_m": 10.0, "height_m": 8.0},
             "walls": [{"start": [6.5, 0.0], "end": [6.5, 2.5], "thickness_m": 0.2}],
-            "furniture": [
+            "place_types": PLACE_TYPES,
+            "places": [
                 {
                     "name": "shelf_a",
-                    "kind": "shelf",
+                    "type": "shelf",
                     "center": [0.2, 4.0],
                     "size_m": [0.4, 1.2],
                     "face": "east",
                 },
                 {
                     "name": "shelf_b",
-                    "kind": "shelf",
+                    "type": "shelf",
                     "center": [4.0, 4.0],
                     "size_m": [0.4, 2.0],
                     "face": "east",
                 },
                 {
                     "name": "table_a",
-                    "kind": "table",
+                    "type": "table",
                     "center": [8.0, 1.5],
                     "size_m": [1.2, 0.8],
                     "face": "north",
@@ -48,7 +55,7 @@ def small_room(**overrides: Any) -> Scenario:
         },
         "robot": {"radius_m": 0.3, "standoff_m": 0.5, "start": {"x_m": 2.0, "y_m": 1.0}},
         "camera": {"fov_deg": 60.0, "range_m": 3.0, "max_view_angle_deg": 60.0},
-        "books": [{"name": "book_1", "marker_id": 1, "place": "shelf_a"}],
+        "objects": [{"name": "book_1", "type": "book", "marker_id": 1, "at": "shelf_a"}],
         "tasks": [],
     }
     data.update(overrides)

@@ -111,8 +111,9 @@ def test_enclosed_goal_has_no_path(make_small_room: Callable[..., Scenario]) -> 
         world={
             "room": {"width_m": 10.0, "height_m": 8.0},
             "walls": [{"start": a, "end": b, "thickness_m": 0.1} for a, b in box],
-            "furniture": [],
-        }
+            "places": [],
+        },
+        objects=[],
     )
     planner = PathPlanner(FloorPlan.from_scenario(scenario), RADIUS_M)
     assert planner.is_free((6.0, 6.2))

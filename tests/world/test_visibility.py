@@ -1,11 +1,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from activeobs.scenario import Scenario
+from activeobs.scenario.schema import Surface
 from activeobs.world.floorplan import XY, FloorPlan
 from activeobs.world.pose import Pose2D, heading, wrap_angle
 from activeobs.world.visibility import CameraModel
@@ -130,3 +133,42 @@ def test_camera_rejects_bad_parameters() -> None:
         CameraModel(0.0, 3.0, 60.0)
     with pytest.raises(ValueError, match="max_view_angle_deg"):
         CameraModel(60.0, 3.0, 95.0)
+
+
+def test_surface_and_occlusion_come_from_the_place_type(
+    make_small_room: Callable[..., Scenario],
+) -> None:
+    # shelf_b becomes a dock: objects on its top, and it still blocks the camera.
+    types = {"dock": {"slots": 3, "occludes": True, "surface": "top"}}
+    base = make_small_room()
+    places = [p.model_dump() for p in base.world.places]
+    places[1] |= {"type": "dock"}
+    world = base.world.model_dump() | {"places": places}
+    world["place_types"] = world["place_types"] | types
+    plan = FloorPlan.from_scenario(make_small_room(world=world))
+    dock = plan.place("shelf_b")
+    assert (dock.surface, dock.blocks_view) == (Surface.TOP, True)
+    marker = dock.marker_slots[1]  # the middle of its top, (4.0, 4.0)
+    # A top is seen from any side, behind its face too, and the dock does not hide its own top.
+    assert CAMERA.sees_point(facing((2.5, 4.0), marker), marker, dock, plan)
+    assert CAMERA.sees_point(facing((5.5, 4.0), marker), marker, dock, plan)
+    # It still hides shelf_a from the east.
+    shelf_a = plan.place("shelf_a")
+    hidden = facing((5.0, 4.0), SHELF_A_MIDDLE)
+    assert not LONG_CAMERA.sees_point(hidden, SHELF_A_MIDDLE, shelf_a, plan)
+
+
+def test_a_place_that_does_not_occlude_hides_nothing(
+    make_small_room: Callable[..., Scenario],
+) -> None:
+    base = make_small_room()
+    places = [p.model_dump() for p in base.world.places]
+    places[1] |= {"occludes": False}  # shelf_b, still a shelf with a face surface
+    world = base.world.model_dump() | {"places": places}
+    plan = FloorPlan.from_scenario(make_small_room(world=world))
+    shelf_a, shelf_b = plan.place("shelf_a"), plan.place("shelf_b")
+    assert LONG_CAMERA.sees_point(facing((5.0, 4.0), SHELF_A_MIDDLE), SHELF_A_MIDDLE, shelf_a, plan)
+    # Its own face markers still need a view from in front.
+    marker = shelf_b.marker_slots[2]
+    assert CAMERA.sees_point(facing((5.5, 4.0), marker), marker, shelf_b, plan)
+    assert not CAMERA.sees_point(facing((3.0, 4.0), marker), marker, shelf_b, plan)
