@@ -55,6 +55,8 @@ class ExponentialDecay:
 
     def age_at_threshold(self, initial: float, threshold: float, predicate: str) -> float | None:
         _check_unit("initial", initial)
+        if self.half_life_s(predicate) == math.inf:
+            return 0.0 if initial < threshold else None  # never drops: below now, or never
         if initial <= threshold:
             # At threshold exactly, any age > 0 is below it: the crossing is now.
             return 0.0 if threshold > 0.0 else None

@@ -56,9 +56,6 @@ def test_confidence_is_initial_at_age_zero(
 def test_age_at_threshold_is_where_confidence_drops_below(
     model: DecayModel, initial: float, threshold: float, predicate: str
 ) -> None:
-    if _never_decays(model, predicate):
-        # Starting exactly at the threshold is a known bug, tested (xfail) on its own below.
-        assume(initial != threshold)
     age = model.age_at_threshold(initial, threshold, predicate)
     if age is None:
         # Never below: not now, not in a very long time.
@@ -120,11 +117,6 @@ def test_an_infinite_half_life_never_decays_nor_crosses_a_threshold(
     assert decay.confidence(1.0, 60.0, "on") == pytest.approx(0.5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ExponentialDecay.age_at_threshold returns 0.0 for initial == threshold even with an "
-    "infinite half-life, though the confidence then stays at the threshold for ever",
-)
 def test_an_infinite_half_life_at_the_threshold_never_crosses_it() -> None:
     decay = ExponentialDecay({"holding": math.inf}, default_half_life_s=60.0)
     assert decay.confidence(0.6, 1e9, "holding") >= 0.6  # never below ...
