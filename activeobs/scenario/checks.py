@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.facts import Fact
 from activeobs.scenario.layout_checks import check_layout
-from activeobs.scenario.problems import Loc, Problem, expected_one_of, format_loc
+from activeobs.scenario.problems import Loc, Problem, did_you_mean, expected_one_of, format_loc
 from activeobs.scenario.schema import SCHEMA_VERSION, Scenario
 
 if TYPE_CHECKING:
@@ -28,26 +28,39 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
     if scenario.schema_version != SCHEMA_VERSION:
         # Under another version the rest of the file may mean something else: stop here.
         return [version_problem(scenario.schema_version)]
-    from activeobs.domains.registry import load_definition
+    from activeobs.domains.registry import domain_names, load_definition
 
+    problems = _check_unique_names(scenario)
+    problems += _check_simulator(scenario)
     try:
         domain = load_definition(scenario.domain)
     except ActiveObsError as exc:
-        return [Problem(("domain",), str(exc).replace("\n", " "))]
-    return [
-        *_check_unique_names(scenario),
-        *_Checker(scenario, domain).problems(),
-        *check_layout(scenario),
-    ]
+        # The checks that need no domain still run: one validation lists all it can.
+        message = str(exc).replace("\n", " ") + did_you_mean(scenario.domain, domain_names())
+        problems.append(Problem(("domain",), message))
+    else:
+        problems += _Checker(scenario, domain).problems()
+    return [*problems, *check_layout(scenario)]
+
+
+MIGRATE_HINT = "version 1 is the library-only format: `activeobs migrate OLD NEW` converts it"
 
 
 def version_problem(version: object) -> Problem:
-    hint = " (version 1 is the library-only format: `activeobs migrate FILE` converts it)"
     return Problem(
         ("schema_version",),
         f"unsupported schema version {version!r}; this activeobs reads version {SCHEMA_VERSION}"
-        + (hint if version == 1 else ""),
+        + (f" ({MIGRATE_HINT})" if version == 1 else ""),
     )
+
+
+def _check_simulator(scenario: Scenario) -> list[Problem]:
+    """A simulator no one registered would only fail when a run starts."""
+    from activeobs.sim.registry import names
+
+    if scenario.simulator in names():
+        return []
+    return [Problem(("simulator",), expected_one_of(scenario.simulator, names(), what="simulator"))]
 
 
 def _duplicates(values: Sequence[object], loc_of: Iterable[Loc], *, what: str) -> list[Problem]:
@@ -100,6 +113,11 @@ def _check_unique_names(scenario: Scenario) -> list[Problem]:
     return problems
 
 
+def _a(word: str) -> str:
+    """ "a shelf", "an item": type names in messages read as English."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
+
+
 class _Checker:
     """The checks that need the domain."""
 
@@ -109,6 +127,7 @@ class _Checker:
         self.places = {p.name: p for p in scenario.world.places}
         self.objects = {o.name: o for o in scenario.objects}
         self.constants = {o.name for o in domain.template.all_objects}
+        self.task_specs = domain.task_specs()  # built once: each task is checked against them
 
     def problems(self) -> list[Problem]:
         return [
@@ -136,27 +155,31 @@ class _Checker:
         return [Problem(loc, expected_one_of(name, self.objects, what="object"))]
 
     def _types(self) -> list[Problem]:
-        types = self.d.type_parents
         problems: list[Problem] = []
         for index, place in enumerate(self.s.world.places):
-            if place.type not in types:
-                problems.append(
-                    Problem(
-                        ("world", "places", index, "type"),
-                        expected_one_of(
-                            place.type, types, what=f"type of the {self.d.name} domain"
-                        ),
-                    )
-                )
+            problems += self._place_type_problem(("world", "places", index, "type"), place.type)
         for name in self.s.world.place_types:
-            if name not in types:
-                problems.append(
-                    Problem(
-                        ("world", "place_types", name),
-                        expected_one_of(name, types, what=f"type of the {self.d.name} domain"),
-                    )
-                )
+            problems += self._place_type_problem(("world", "place_types", name), name)
         return problems
+
+    def _place_type_problem(self, loc: Loc, type_name: str) -> list[Problem]:
+        types = self.d.type_parents
+        what = f"type of the {self.d.name} domain"
+        if type_name not in types:
+            return [Problem(loc, expected_one_of(type_name, types, what=what))]
+        # A place is where the robot can stand: its type must be one robot-at takes.
+        robot_at = self.d.behaviors.robot.at
+        (location,) = self.d.predicates[robot_at]  # one parameter: checked with the domain
+        if self.d.is_a(type_name, location.type):
+            return []
+        fitting = [t for t in types if self.d.is_a(t, location.type)]
+        return [
+            Problem(
+                loc,
+                f"{type_name} is not a place type of the {self.d.name} domain ({robot_at} takes "
+                f"{_a(location.type)}); expected one of: {', '.join(fitting)}",
+            )
+        ]
 
     def _locator(self, obj: str) -> str | None:
         """The observable predicate that locates an object, by its type."""
@@ -171,6 +194,14 @@ class _Checker:
         if locator is None or place not in self.places:
             return False
         return self.d.is_a(self.places[place].type, self.d.observables[locator].place_type)
+
+    def _cannot_hold(self, place: str, obj: str) -> str:
+        fitting = [p for p in self.places if self._can_hold(p, obj)]
+        return (
+            f"{obj} is {_a(self.objects[obj].type)} and cannot be at {place} "
+            f"({_a(self.places[place].type)}) in the {self.d.name} domain; expected a place "
+            f"that can hold it (one of: {', '.join(fitting) or 'none defined'})"
+        )
 
     def _objects(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -192,20 +223,14 @@ class _Checker:
                 problems.append(
                     Problem(
                         (*loc, "type"),
-                        f"no observable predicate locates a {obj.type}; expected a type one of "
+                        f"no observable predicate locates {_a(obj.type)}; expected a type one of "
                         f"these is about: {observed}",
                     )
                 )
                 continue
             problems += self._place_problem((*loc, "at"), obj.at)
             if obj.at in self.places and not self._can_hold(obj.at, obj.name):
-                problems.append(
-                    Problem(
-                        (*loc, "at"),
-                        f"a {obj.type} cannot be at {obj.at} (a {self.places[obj.at].type}) in "
-                        f"the {self.d.name} domain",
-                    )
-                )
+                problems.append(Problem((*loc, "at"), self._cannot_hold(obj.at, obj.name)))
         return problems
 
     # -- facts ----------------------------------------------------------------------------------
@@ -243,17 +268,25 @@ class _Checker:
         for arg, param in zip(fact.args, params, strict=True):
             type_name = self._type_of(arg)
             if type_name is None:
-                known = [*self.objects, *self.places, *sorted(self.constants)]
-                problems.append(Problem(loc, expected_one_of(arg, known, what="name")))
+                # Only the names that fit the parameter: "unknown book 'book_9' (expected one
+                # of: book_1, book_2)", not every object, place and constant.
+                fitting = [
+                    n for n in self._names() if self.d.is_a(self._type_of(n) or "", param.type)
+                ]
+                problems.append(Problem(loc, expected_one_of(arg, fitting, what=param.type)))
             elif not self.d.is_a(type_name, param.type):
                 problems.append(
                     Problem(
                         loc,
-                        f"{arg} is a {type_name}; {fact.predicate} expects a {param.type} for "
+                        f"{arg} is {_a(type_name)}; {fact.predicate} expects {_a(param.type)} for "
                         f"{param.name}",
                     )
                 )
         return (None if problems else fact), problems
+
+    def _names(self) -> list[str]:
+        """Every name a fact may use: objects, places, then the domain's constants."""
+        return [*self.objects, *self.places, *sorted(self.constants)]
 
     def _type_of(self, name: str) -> str | None:
         if name in self.objects:
@@ -317,7 +350,7 @@ class _Checker:
                 and not self._can_hold(event.to_place, event.object)
             ):
                 problems.append(
-                    Problem((*loc, "to"), f"{event.object} cannot be at {event.to_place}")
+                    Problem((*loc, "to"), self._cannot_hold(event.to_place, event.object))
                 )
         stochastic = self.s.movers.stochastic
         for index, name in enumerate(stochastic.objects):
@@ -341,6 +374,7 @@ class _Checker:
                     Problem(loc, f"{text} is about no object; expected a goal about an object")
                 )
                 continue
+            problems += self._unachievable(loc, fact)
             if objects[0] in first:
                 problems.append(
                     Problem(
@@ -352,6 +386,45 @@ class _Checker:
             else:
                 first[objects[0]] = index
         return problems
+
+    def _unachievable(self, loc: Loc, goal: Fact) -> list[Problem]:
+        """A goal no action's effect can make true, for these arguments' types: the planner
+        would find no plan (a book delivered to a shelf, where the library's place action
+        takes a table)."""
+        shapes: list[str] = []
+        for spec in self.task_specs.values():
+            types = {p.name: p.type for p in spec.parameters}
+            for atom in spec.effects:
+                if not atom.positive or atom.predicate != goal.predicate:
+                    continue
+                if len(atom.args) != len(goal.args):
+                    continue
+                binding: dict[str, str] = {}
+                if all(
+                    binding.setdefault(template, arg) == arg
+                    and self.d.is_a(self._type_of(arg) or "", types[template])
+                    if template in types
+                    else template == arg
+                    for template, arg in zip(atom.args, goal.args, strict=True)
+                ):
+                    return []
+                typed = ", ".join(f"{a} - {types[a]}" if a in types else a for a in atom.args)
+                shapes.append(f"{spec.name} makes {atom.predicate}({typed})")
+        if not shapes:
+            return [
+                Problem(
+                    loc,
+                    f"no action of the {self.d.name} domain makes {goal.predicate} true; "
+                    "expected a goal some action achieves",
+                )
+            ]
+        return [
+            Problem(
+                loc,
+                f"no action of the {self.d.name} domain makes {goal} true: "
+                f"{'; '.join(shapes)}; expected arguments of those types",
+            )
+        ]
 
     def _search_order(self) -> list[Problem]:
         problems: list[Problem] = []

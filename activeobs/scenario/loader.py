@@ -10,7 +10,8 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from activeobs.core.errors import ScenarioError
-from activeobs.scenario.checks import check_scenario, version_problem
+from activeobs.scenario.checks import MIGRATE_HINT, check_scenario, version_problem
+from activeobs.scenario.migrate import version_1_keys
 from activeobs.scenario.problems import Problem, format_loc
 from activeobs.scenario.schema import SCHEMA_VERSION, Scenario
 from activeobs.scenario.schema_errors import translate_errors
@@ -87,6 +88,15 @@ def parse_scenario(
     if isinstance(version, int) and not isinstance(version, bool) and version != SCHEMA_VERSION:
         # Other versions may have other fields: do not bury this under schema errors.
         raise ScenarioError(source, [_render(document, version_problem(version))])
+    v1_keys = version_1_keys(data)
+    if "schema_version" not in data and v1_keys:
+        # Version 1 had schema_version default to 1, so its files often leave it out.
+        problem = Problem(
+            (),
+            f"no schema_version, and {', '.join(v1_keys)} are version 1 keys; this activeobs "
+            f"reads version {SCHEMA_VERSION} ({MIGRATE_HINT})",
+        )
+        raise ScenarioError(source, [_render(document, problem)])
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:

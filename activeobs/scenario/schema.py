@@ -30,9 +30,8 @@ Flag = Annotated[bool, Strict()]  # pydantic would otherwise read "yes", "on", "
 NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_-]*$"
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=NAME_PATTERN)]
 FACT_PATTERN = r"^\s*[A-Za-z][\w-]*\s*\(\s*([^(),\s]+\s*(,\s*[^(),\s]+\s*)*)?\)\s*$"
-FactText = Annotated[
-    str, Field(min_length=3, max_length=256, pattern=FACT_PATTERN, description="pred(arg, ...)")
-]
+# No min_length: the pattern needs "p()" already, and its message names a fact.
+FactText = Annotated[str, Field(max_length=256, pattern=FACT_PATTERN, description="pred(arg, ...)")]
 Coordinate = Annotated[float, Strict(), Field(ge=-1e4, le=1e4)]
 Metres = Annotated[float, Strict(), Field(gt=0.0, le=1e4)]
 

@@ -1,8 +1,8 @@
 """Pydantic validation errors rewritten as one short problem per error, in the file's terms.
 
 Pydantic's own text names its internal types and links to its website; a scenario author wants
-"books[1].place: required key 'place' is missing" or "unknown key 'plase' (expected one of: ...);
-did you mean 'place'?".
+"objects[1].at: required key 'at' is missing" or "unknown key 'a' (expected one of: ...); did you
+mean 'at'?".
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pydantic import BaseModel
 from pydantic_core import ErrorDetails
 
 from activeobs.scenario.problems import Loc, Problem, did_you_mean
-from activeobs.scenario.schema import NAME_PATTERN
+from activeobs.scenario.schema import FACT_PATTERN, NAME_PATTERN
 
 _QUOTED = re.compile(r"'([^']*)'")
 _MAX_INPUT_CHARS = 60
@@ -99,13 +99,23 @@ def _as_model(annotation: object) -> type[BaseModel] | None:
     return None
 
 
-def _show(value: object) -> str:
-    """A value as the author would have written it, shortened."""
+_NUMBER = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
+_QUOTED_NUMBER_HINT = " (a quoted number is text: write it without quotes)"
+_FLOW_HINT = (
+    '; inside [...] or {...} a comma ends a plain value: quote the fact, "on(book_1, shelf_1)"'
+)
+
+
+def _show(value: object, *, trim_floats: bool = True) -> str:
+    """A value as the author would have written it, shortened. `trim_floats` writes 3.0 as 3
+    (a bound, 'expected a number >= 0'); a whole-number error must show the 3.0 it refuses."""
     if isinstance(value, bool):
         text = "true" if value else "false"
     elif value is None:
         text = "null"
-    elif isinstance(value, float) and math.isfinite(value) and value.is_integer():
+    elif isinstance(value, float) and not math.isfinite(value):
+        text = ".nan" if math.isnan(value) else ("-.inf" if value < 0 else ".inf")  # as in YAML
+    elif trim_floats and isinstance(value, float) and value.is_integer():
         text = str(int(value))
     else:
         text = repr(value)
@@ -146,20 +156,36 @@ def _translate(error: ErrorDetails, root: type[BaseModel]) -> Problem:
             "less_than_equal": ("<=", "le"),
         }[kind]
         return Problem(loc, f"expected a number {op} {_show(ctx.get(key))}{got}")
-    if kind in ("float_parsing", "float_type", "finite_number"):
-        return Problem(loc, f"expected a number{got}")
+    quoted = _QUOTED_NUMBER_HINT if isinstance(given, str) and _NUMBER.match(given) else ""
+    if kind == "finite_number":
+        return Problem(loc, f"expected a finite number{got}")
+    if kind in ("float_parsing", "float_type"):
+        return Problem(loc, f"expected a number{got}{quoted}")
     if kind in ("int_parsing", "int_type", "int_from_float"):
-        return Problem(loc, f"expected a whole number{got}")
+        shown = _show(given, trim_floats=False) if isinstance(given, float) else _kind_of(given)
+        return Problem(loc, f"expected a whole number, got {shown}{quoted}")
     if kind in ("bool_parsing", "bool_type"):
         return Problem(loc, f"expected true or false{got}")
     if kind == "string_type":
         what = "a string key" if is_key else "a string"
         return Problem(loc, f"expected {what}{got}")
     if kind == "string_too_short":
+        if ctx.get("min_length", 1) > 1:
+            return Problem(loc, f"expected at least {ctx['min_length']} characters{got}")
         return Problem(loc, "expected a non-empty string")
+    if kind == "string_too_long":
+        return Problem(loc, f"expected at most {ctx.get('max_length')} characters{got}")
     if kind == "string_pattern_mismatch":
         if ctx.get("pattern") == NAME_PATTERN:
-            return Problem(loc, f"expected a name (a letter, then letters, digits or '_'){got}")
+            return Problem(
+                loc, f"expected a name (a letter, then letters, digits, '_' or '-'){got}"
+            )
+        if ctx.get("pattern") == FACT_PATTERN:
+            # Unbalanced brackets: YAML cut a flow-style value at its comma.
+            cut = isinstance(given, str) and given.count("(") != given.count(")")
+            return Problem(
+                loc, f"expected a fact such as on(book_1, shelf_1){got}{_FLOW_HINT if cut else ''}"
+            )
         return Problem(loc, f"expected text matching {ctx.get('pattern')!r}{got}")
     if kind in ("enum", "literal_error"):
         choices = _QUOTED.findall(str(ctx.get("expected", "")))
@@ -179,13 +205,26 @@ def _translate(error: ErrorDetails, root: type[BaseModel]) -> Problem:
     return Problem(loc, f"{message[:1].lower()}{message[1:]}{got}")
 
 
+# Version 1 sections that version 2 renamed: someone used to version 1 writes them from habit.
+_RENAMED: dict[Loc, dict[str, str]] = {
+    (): {"books": "objects", "readers": "movers", "durations": "durations_s", "limits": "limits_s"},
+    ("world",): {"furniture": "places"},
+}
+
+
 def _unknown_key(root: type[BaseModel], loc: Loc) -> str:
     key = str(loc[-1]) if loc else ""
     model = model_at(root, loc[:-1])
     if model is None:
         return f"unknown key {key!r}"
     keys = model_keys(model)
-    return f"unknown key {key!r} (expected one of: {', '.join(keys)})" + did_you_mean(key, keys)
+    renamed = _RENAMED.get(loc[:-1], {}).get(key)
+    suffix = (
+        f"; version 1's {key!r} is {renamed!r} in version 2"
+        if renamed is not None
+        else did_you_mean(key, keys)
+    )
+    return f"unknown key {key!r} (expected one of: {', '.join(keys)})" + suffix
 
 
 def _length(kind: str, ctx: dict[str, Any]) -> str:

@@ -1,4 +1,5 @@
-"""A small scenario written out in block style (one value per line) and ways to break it.
+"""A small version 2 scenario of the library domain, written out in block style (one value per
+line), and ways to break it.
 
 Tests edit its text, write it to a temporary file and check that the loader's message names that
 file, the line of the edited value, its field path and what was expected.
