@@ -105,6 +105,10 @@ class ObservationDecisionAgent(Agent):
         for kind, target, step in self._scheme.offline_observations(
             seq.steps, self._view, now, self._threshold
         ):
+            if kind is ObservationKind.SEARCH:
+                # A scheme names the sought object first, as every observable fact does; what a
+                # search for it establishes (its own predicate) is this agent's to say.
+                target = self._sought(target.args[0])
             self._ensure(
                 kind, target, step, blocking=False, reason=f"Algorithm 1 over {seq.plan_id}"
             )

@@ -77,6 +77,14 @@ class TaskDecisionAgent(Agent):
         self._planner = planner
         self._view = KnowledgeView(decay, locators)
         self._locators = locators
+        # What the robot carries is in its facts that a behavior can undo (holding(b)); a fact
+        # no behavior undoes (delivered(m, p)) is something it achieved and left behind.
+        self._undoable = frozenset(
+            e.predicate
+            for spec in domain.task_specs.values()
+            for e in spec.effects
+            if not e.positive
+        )
         self._travel = travel
         self._timeout_s = planner_timeout_s
         self._tasks: dict[str, Fact] = {domain.task_object(g): g for g in tasks}
@@ -128,8 +136,10 @@ class TaskDecisionAgent(Agent):
     # --- what the plan depends on -------------------------------------------------------------
 
     def _with_robot(self, facts: set[Fact]) -> set[str]:
-        """Objects the robot's own facts mention: what it holds."""
-        return {a for f in facts for a in f.args if a in self._locators}
+        """What the robot holds: objects its own facts mention, those a behavior can undo."""
+        return {
+            a for f in facts if f.predicate in self._undoable for a in f.args if a in self._locators
+        }
 
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
         self._view.apply(delta)
@@ -338,6 +348,8 @@ class TaskDecisionAgent(Agent):
         goals: list[Fact] = []
         unlocated: list[str] = []
         for task, goal in open_tasks.items():
+            if goal in believed_after:
+                continue  # the running step makes it true
             if task in held and self._full[self._destination(goal) or ""]:
                 continue  # put down elsewhere first, below
             goals.append(goal)

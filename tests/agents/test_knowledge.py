@@ -230,10 +230,14 @@ def test_a_marker_of_something_no_predicate_locates_changes_nothing() -> None:
 WARD_LOCATORS = locators_of(ward())
 
 
+def stored(med: str, cabinet: str) -> Fact:
+    return Fact("stored", (med, cabinet))
+
+
 def ward_agent() -> Harness:
-    """The ward: medicine lies on(med, cabinet), a patient is at(patient, room)."""
-    kb = KnowledgeBase(decay(), {"on": 1, "at": 1})
-    kb.tell(on("med_1", "cabinet_1"), t_s=0.0, source=Source.PRIOR, confidence=0.95)
+    """The ward: medicine is stored(med, cabinet), a patient is at(patient, room)."""
+    kb = KnowledgeBase(decay(), {"stored": 1, "at": 1})
+    kb.tell(stored("med_1", "cabinet_1"), t_s=0.0, source=Source.PRIOR, confidence=0.95)
     kb.tell(Fact("at", ("patient_1", "room_1")), t_s=0.0, source=Source.PRIOR, confidence=0.9)
     agent = KnowledgeAgent(
         kb, threshold=THRESHOLD, locators=WARD_LOCATORS, watched_objects=("med_1", "patient_1")
@@ -249,7 +253,7 @@ def ward_scan(t_s: float, seen: dict[str, str], covered: tuple[str, ...]) -> Kno
 
 def test_sightings_become_the_fact_of_each_objects_own_predicate() -> None:
     assert {o: WARD_LOCATORS[o].predicate for o in ("med_1", "patient_1")} == {
-        "med_1": "on",
+        "med_1": "stored",
         "patient_1": "at",
     }
     h = ward_agent()
@@ -262,7 +266,7 @@ def test_sightings_become_the_fact_of_each_objects_own_predicate() -> None:
     # The patient walked: at() is functional in the patient, so room_1 goes before room_2.
     seen = [c for c in changes if c[0] in ("refreshed", "asserted", "retracted")]
     assert seen == [
-        ("refreshed", "on(med_1, cabinet_1)"),
+        ("refreshed", "stored(med_1, cabinet_1)"),
         ("retracted", "at(patient_1, room_1)"),
         ("asserted", "at(patient_1, room_2)"),
     ]
@@ -270,7 +274,7 @@ def test_sightings_become_the_fact_of_each_objects_own_predicate() -> None:
     assert ("denied", "at(patient_1, room_1)") in changes
     kb = base_of(h)
     patient = kb.value_of("at", ("patient_1",))
-    medicine = kb.value_of("on", ("med_1",))
+    medicine = kb.value_of("stored", ("med_1",))
     assert patient is not None and patient.fact == Fact("at", ("patient_1", "room_2"))
     assert medicine is not None and medicine.observed_at_s == 10.0
     # Each replica places both, each by its own predicate.

@@ -479,3 +479,22 @@ def test_a_person_nobody_has_seen_is_searched_for_everywhere_they_can_be() -> No
     assert search.target == Fact("at", ("patient_1", "?")) and search.blocking
     # Only rooms hold patients: the cabinet is no candidate.
     assert (search.places, search.fallback) == (("room_1", "room_2", "room_3"), ())
+
+
+def test_algorithm_1_searches_for_an_unknown_object_by_its_own_predicate() -> None:
+    h = ward_agent()
+    # Nobody knows where the medicine is, and the plan's last step waits for the patient.
+    take = TaskStep(
+        "p1.1",
+        "take",
+        ("med_1", "cabinet_1"),
+        (Fact("stored", ("med_1", "cabinet_1")),),
+        target_place="cabinet_1",
+    )
+    waiting = TaskStep("p1.3", "give", ("med_1", "patient_2", "?"), missing=("patient_2",))
+    plan(h, "p1", (take, waiting))
+    assert summary(assigned(h)) == [
+        ("search", "stored(med_1, ?)", "p1.1", False),
+        ("search", "at(patient_2, ?)", "p1.3", False),
+    ]
+    assert assigned(h)[0].places == ("cabinet_1",)

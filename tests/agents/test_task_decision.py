@@ -111,7 +111,7 @@ class Maker:
             self.domain,
             PLANNER,
             scheme or ActiveScheme(),
-            ExponentialDecay({"on": 600.0, "at": 600.0}, 600.0),
+            ExponentialDecay({"on": 600.0, "stored": 600.0, "at": 600.0}, 600.0),
             self.travel,
             tasks=tasks,
             locators=locators_of(self.domain),
@@ -449,14 +449,12 @@ def test_a_held_book_whose_destination_is_full_is_put_down_elsewhere_and_deliver
     status(h, place, StepState.STARTED)
     status(h, place, StepState.FAILED, "table_4 is full", str(FailureKind.FULL))
     # Not to table_4 for now, and not to a shelf (the library's place puts books on tables
-    # only): to the nearest other table; then book_2; book_1 waits while book_2 is left.
+    # only): to another table; then book_2; book_1 waits while book_2 is left.
     state = make.domain.states[-1]
     assert holding("book_1") in state.facts and on("book_1", "table_4") not in state.goals
     p2 = plans(h)[-1]
-    parked = [s.args for s in p2.steps if s.behavior == "place"]
-    assert parked[0][0] == "book_1" and parked[0][1] not in ("table_4",)
-    park = parked[0][1]
-    assert library().place_type(park) == "table"
+    book, park = next(s.args for s in p2.steps if s.behavior == "place")
+    assert book == "book_1" and park != "table_4" and library().place_type(park) == "table"
     assert delivered_books(p2) == ["book_1", "book_2"]
     assert not any(s.args[0] == "book_1" and s.behavior == "fetch" for s in p2.steps)
     # Park it and deliver book_2.
@@ -510,15 +508,19 @@ def delivered(med: str, patient: str) -> Fact:
     return Fact("delivered", (med, patient))
 
 
+def stored(med: str, cabinet: str) -> Fact:
+    return Fact("stored", (med, cabinet))
+
+
 def patient_at(patient: str, room: str) -> Fact:
     return Fact("at", (patient, room))
 
 
 WARD_TASKS = (delivered("med_1", "patient_1"), delivered("med_2", "patient_2"))
 WARD_KNOWN = (
-    change("asserted", on("med_1", "cabinet_1"), 0.0, 0.95, "prior"),
+    change("asserted", stored("med_1", "cabinet_1"), 0.0, 0.95, "prior"),
     change("asserted", patient_at("patient_1", "room_1"), 0.0, 0.9, "prior"),
-    change("asserted", on("med_2", "cabinet_1"), 0.0, 0.95, "prior"),
+    change("asserted", stored("med_2", "cabinet_1"), 0.0, 0.95, "prior"),
     change("asserted", patient_at("patient_2", "room_2"), 0.0, 0.9, "prior"),
 )
 

@@ -256,7 +256,7 @@ PDDL_EFFECTS = [
         "take",
         ("med_1", "cabinet_1"),
         (Fact("holding", ("med_1",)),),
-        (on("med_1", "cabinet_1"), HAND_EMPTY),
+        (Fact("stored", ("med_1", "cabinet_1")), HAND_EMPTY),
     ),
     (
         "ward",

@@ -9,7 +9,7 @@ costs:
   units_per_s: 10
 
 observables:
-  on: {object: m, place: c}  # medicine in a cabinet
+  stored: {object: m, place: c}  # medicine in a cabinet
   at: {object: p, place: r}  # a patient in a room
 
 task_behaviors:

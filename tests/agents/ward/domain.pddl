@@ -1,6 +1,6 @@
 ; A small ward for the agent tests: the robot takes medicine from a cabinet to a patient, who may
-; have walked to another room. Two observable predicates locate two kinds of object, and a goal
-; (delivered) is a fact no scan can see.
+; have walked to another room. Two observable predicates locate two kinds of object, no predicate
+; is called `on` (nothing may assume one), and a goal (delivered) is a fact no scan can see.
 (define (domain ward)
   (:requirements :strips :typing :action-costs)
   (:types
@@ -10,7 +10,7 @@
     here - location)
   (:predicates
     (robot-at ?l - location)
-    (on ?m - medicine ?c - cabinet)
+    (stored ?m - medicine ?c - cabinet)
     (at ?p - patient ?r - room)
     (holding ?m - medicine)
     (hand-empty)
@@ -27,8 +27,8 @@
 
   (:action take
     :parameters (?m - medicine ?c - cabinet)
-    :precondition (and (robot-at ?c) (on ?m ?c) (hand-empty))
-    :effect (and (not (on ?m ?c)) (holding ?m) (not (hand-empty))))
+    :precondition (and (robot-at ?c) (stored ?m ?c) (hand-empty))
+    :effect (and (not (stored ?m ?c)) (holding ?m) (not (hand-empty))))
 
   (:action give
     :parameters (?m - medicine ?p - patient ?r - room)

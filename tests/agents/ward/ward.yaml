@@ -26,11 +26,11 @@ objects:
   - {name: patient_2, type: patient, marker_id: 4, at: room_2}
 
 knowledge:
-  half_life_s: {on: 3600.0, at: 300.0}
+  half_life_s: {stored: 3600.0, at: 300.0}
   prior:
-    - {fact: "on(med_1, cabinet_1)", confidence: 0.95}
+    - {fact: "stored(med_1, cabinet_1)", confidence: 0.95}
     - {fact: "at(patient_1, room_1)", confidence: 0.9}
-    - {fact: "on(med_2, cabinet_1)", confidence: 0.95}
+    - {fact: "stored(med_2, cabinet_1)", confidence: 0.95}
     - {fact: "at(patient_2, room_2)", confidence: 0.9}
 
 tasks:
