@@ -102,15 +102,22 @@ class ObservationDecisionAgent(Agent):
     def _on_sequence(self, seq: TaskSequence) -> None:
         self._steps = seq.steps
         now = self.now_s()
-        for kind, target, step in self._scheme.offline_observations(
+        for decided in self._scheme.offline_observations(
             seq.steps, self._view, now, self._threshold
         ):
-            if kind is ObservationKind.SEARCH:
-                # A scheme names the sought object first, as every observable fact does; what a
-                # search for it establishes (its own predicate) is this agent's to say.
-                target = self._sought(target.args[0])
+            if decided.fact is not None and decided.kind is ObservationKind.VERIFY:
+                target = decided.fact
+            elif decided.fact is not None:
+                target = self._sought(self._object(decided.fact))
+            else:
+                assert decided.obj is not None
+                target = self._sought(decided.obj)
             self._ensure(
-                kind, target, step, blocking=False, reason=f"Algorithm 1 over {seq.plan_id}"
+                decided.kind,
+                target,
+                decided.step,
+                blocking=False,
+                reason=f"Algorithm 1 over {seq.plan_id}",
             )
         needed = self._needed_targets()
         for key, goal in list(self._pending.items()):

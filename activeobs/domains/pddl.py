@@ -301,16 +301,22 @@ class PddlDomain(Domain):
         stand_ins: Mapping[str, str] | None = None,
     ) -> tuple[TaskStep, ...]:
         """Task steps for planned actions. A trip relies on the observable preconditions of
-        the steps it is made for (those at its target, up to the next trip). Stand-in places
-        show as '?', and their steps are missing the objects they stand in for."""
+        the steps it is made for (those at its target, up to the next trip), unless an earlier
+        step of the plan makes them true. Stand-in places show as '?', and their steps are
+        missing the objects they stand in for."""
         stand_ins = stand_ins or {}
         missing_of = {s: s.removeprefix(STAND_IN_PREFIX) for s in stand_ins}
         steps: list[TaskStep] = []
+        established: set[Fact] = set()  # what earlier steps of this plan make true
         for index, action in enumerate(actions):
             spec = self._spec(action.name)
             preconditions = spec.observable_preconditions(action.args)
             if spec.is_navigation:
                 preconditions += self._served(actions, index, spec)
+            # The robot relies on knowledge only for what its own plan does not establish.
+            preconditions = tuple(f for f in preconditions if f not in established)
+            added, deleted = spec.ground_effects(action.args)
+            established = (established - set(deleted)) | set(added)
             missing = tuple(dict.fromkeys(missing_of[a] for a in action.args if a in missing_of))
             target = spec.target_place(action.args)
             real_args = tuple(stand_ins.get(a, a) for a in action.args)

@@ -10,6 +10,7 @@ A scheme answers four questions:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 
 from activeobs.domain.behaviors import ObservationKind, TaskStep
@@ -37,6 +38,17 @@ class Confidence:
 
     def confidence(self, fact: Fact, now_s: float) -> float:
         raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class OfflineObservation:
+    """One observation Algorithm 1 decides: a search for `obj` (or for the object of `fact`,
+    missing), or a verify of `fact`."""
+
+    kind: ObservationKind
+    step: TaskStep
+    fact: Fact | None = None
+    obj: str | None = None
 
 
 class ObservationScheme:
@@ -67,18 +79,18 @@ class ObservationScheme:
 
     def offline_observations(
         self, steps: tuple[TaskStep, ...], knowledge: Confidence, now_s: float, threshold: float
-    ) -> list[tuple[ObservationKind, Fact, TaskStep]]:
-        """Algorithm 1: for each step, a search when a precondition is missing, a verify when
-        its confidence is below the threshold."""
-        decided: list[tuple[ObservationKind, Fact, TaskStep]] = []
+    ) -> list[OfflineObservation]:
+        """Algorithm 1: for each step, a search when a precondition is missing (its object not
+        located), a verify when its confidence is below the threshold."""
+        decided: list[OfflineObservation] = []
         if not self.decides_offline:
             return decided
         for step in steps:
-            for book in step.missing:
-                decided.append((ObservationKind.SEARCH, Fact("on", (book, "?")), step))
+            for obj in step.missing:
+                decided.append(OfflineObservation(ObservationKind.SEARCH, step, obj=obj))
             for fact in step.preconditions:
                 if not knowledge.believed(fact):
-                    decided.append((ObservationKind.SEARCH, Fact("on", (fact.args[0], "?")), step))
+                    decided.append(OfflineObservation(ObservationKind.SEARCH, step, fact=fact))
                 elif knowledge.confidence(fact, now_s) < threshold:
-                    decided.append((ObservationKind.VERIFY, fact, step))
+                    decided.append(OfflineObservation(ObservationKind.VERIFY, step, fact=fact))
         return decided

@@ -110,8 +110,11 @@ def _scripted_move(
     }
     actual = ledger.place_of(event.object)
     reason: str | None = None
+    recipient = ledger.handed_to(event.object)
     if ledger.holding == event.object:
         reason = f"{event.object} is held by the robot"
+    elif recipient is not None:  # it is on no place: "at None" would say nothing
+        reason = f"{event.object} was handed to {recipient}"
     elif is_spared(event.object):
         reason = f"{event.object} was delivered; movers leave it alone"
     elif actual != event.from_place:

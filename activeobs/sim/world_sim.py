@@ -14,7 +14,8 @@ Goals run one at a time. A navigation can be suspended, the robot stopping where
 goals may then run, and `resume` replans from wherever the robot is to the original goal.
 
 One seed drives everything, through independent streams for movers, sensing noise, duration
-jitter (`activeobs.sim.streams`), so the same seed and the same goals give the same event log.
+jitter and injected faults (`activeobs.sim.streams`), so the same seed and the same goals give
+the same event log.
 """
 
 from __future__ import annotations
@@ -332,7 +333,9 @@ class WorldSim:
         primitives = self._motion.primitives(self._body.pose, path, target.yaw_rad)
         record.run = Run(self._now_s, primitives, 0.0)
         record.abort_at_s = None
-        if self._fault(self._scenario.faults.navigation_abort):
+        # A robot already there has no way to abort along: no fault, and no draw for one.
+        moves = record.run.end_s > self._now_s
+        if moves and self._fault(self._scenario.faults.navigation_abort):
             # Somewhere along the way, never at the very start or end.
             fraction = 0.1 + 0.8 * float(self._fault_rng.random())
             record.abort_at_s = self._now_s + fraction * (record.run.end_s - self._now_s)
