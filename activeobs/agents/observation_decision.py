@@ -225,7 +225,7 @@ class ObservationDecisionAgent(Agent):
                     stale.fact,
                     step,
                     blocking=False,
-                    reason=f"Algorithm 3: confidence {stale.confidence:.2f} < {self._threshold}",
+                    reason=f"Algorithm 3: confidence {stale.confidence:.3f} < {self._threshold}",
                 )
                 return
 

@@ -174,7 +174,7 @@ class TaskExecAgent(Agent):
                         fact,
                         None,
                         False,
-                        f"{fact} has confidence {conf:.2f} < {self._threshold}",
+                        f"{fact} has confidence {conf:.3f} < {self._threshold}",
                     )
             elif gate is PreconditionGate.VERIFY:
                 active = self._active

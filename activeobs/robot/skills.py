@@ -41,7 +41,8 @@ class PickGoal(msgspec.Struct, frozen=True, tag="pick"):
 
 
 class PlaceGoal(msgspec.Struct, frozen=True, tag="place"):
-    """Put the held `object` down on `place`, or hand it to `recipient` there."""
+    """Put a carried `object` down on `place` (with no name: the only one carried), or hand
+    it to `recipient` there."""
 
     place: str
     object: str | None = None

@@ -137,6 +137,9 @@ class Robot(_Model):
     standoff_m: Annotated[float, Strict(), Field(ge=0.0, le=5.0)] = Field(
         0.4, description="gap between the robot's edge and the place at an access pose"
     )
+    carry_capacity: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
+        1, description="objects the robot carries at once: 1 for a gripper, more for a cart"
+    )
     start: StartPose
 
 

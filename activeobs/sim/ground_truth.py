@@ -22,8 +22,9 @@ class GroundTruth:
         """The person `obj` was handed to, if it was."""
         return self._ledger.handed_to(obj)
 
-    def holding(self) -> str | None:
-        return self._ledger.holding
+    def held(self) -> tuple[str, ...]:
+        """What the robot carries, in the order it picked them."""
+        return self._ledger.held
 
     def robot_pose(self) -> Pose2D:
         return self._body.pose

@@ -111,7 +111,7 @@ def _scripted_move(
     actual = ledger.place_of(event.object)
     reason: str | None = None
     recipient = ledger.handed_to(event.object)
-    if ledger.holding == event.object:
+    if event.object in ledger.held:
         reason = f"{event.object} is held by the robot"
     elif recipient is not None:  # it is on no place: "at None" would say nothing
         reason = f"{event.object} was handed to {recipient}"

@@ -1,4 +1,4 @@
-"""Where every object truly is: a marker slot on a place, the robot's gripper, or handed over."""
+"""Where every object truly is: a marker slot on a place, with the robot, or handed over."""
 
 from __future__ import annotations
 
@@ -11,13 +11,16 @@ from activeobs.world.floorplan import XY, FloorPlan, slot_fill_order
 class ObjectLedger:
     """The true state of the objects (and people). Mutated only by the simulator."""
 
-    def __init__(self, floorplan: FloorPlan, objects: Sequence[WorldObject]) -> None:
+    def __init__(
+        self, floorplan: FloorPlan, objects: Sequence[WorldObject], capacity: int = 1
+    ) -> None:
         self._floorplan = floorplan
+        self.capacity = capacity  # how many objects the robot carries at once
         self.names = tuple(o.name for o in objects)
         self.marker_ids = {o.name: o.marker_id for o in objects}
         self._where: dict[str, tuple[str, int] | None] = {}
         self._occupant: dict[tuple[str, int], str] = {}
-        self._holding: str | None = None
+        self._held: list[str] = []  # in the order picked
         self._handed: dict[str, str] = {}  # object -> the person it was handed to
         for obj in objects:
             slot = self.free_slot(obj.at)
@@ -36,8 +39,14 @@ class ObjectLedger:
         self._where[obj] = None
 
     @property
-    def holding(self) -> str | None:
-        return self._holding
+    def held(self) -> tuple[str, ...]:
+        """What the robot carries, in the order it picked them."""
+        return tuple(self._held)
+
+    @property
+    def full_handed(self) -> bool:
+        """The robot carries all it can."""
+        return len(self._held) >= self.capacity
 
     def place_of(self, obj: str) -> str | None:
         """The place it is at; None while the robot holds it or after it was handed over."""
@@ -73,33 +82,37 @@ class ObjectLedger:
         return slot
 
     def pick(self, obj: str) -> None:
-        if self._holding is not None:
-            raise ValueError(f"the robot already holds {self._holding}")
+        if self.full_handed:
+            raise ValueError(f"the robot already carries {', '.join(self._held)}")
         if self._where[obj] is None:
             raise ValueError(f"{obj} is not on any place")
         self._clear(obj)
-        self._holding = obj
+        self._held.append(obj)
 
-    def put(self, place: str) -> int:
-        """Put the held object on `place`; returns the slot it took."""
-        obj = self._holding
+    def which_held(self, obj: str | None) -> str | None:
+        """The carried object a put or hand-over of `obj` means: `obj` if carried; with no
+        name, the only object carried. None if there is no such object."""
         if obj is None:
-            raise ValueError("the robot holds nothing")
+            return self._held[0] if len(self._held) == 1 else None
+        return obj if obj in self._held else None
+
+    def put(self, obj: str, place: str) -> int:
+        """Put a carried object on `place`; returns the slot it took."""
+        if obj not in self._held:
+            raise ValueError(f"the robot does not carry {obj}")
         slot = self.free_slot(place)
         if slot is None:
             raise ValueError(f"{place} has no free slot")
         self._set(obj, place, slot)
-        self._holding = None
+        self._held.remove(obj)
         return slot
 
-    def hand_over(self, recipient: str) -> str:
-        """Give the held object to a person; it leaves the world of places."""
-        obj = self._holding
-        if obj is None:
-            raise ValueError("the robot holds nothing")
-        self._holding = None
+    def hand_over(self, obj: str, recipient: str) -> None:
+        """Give a carried object to a person; it leaves the world of places."""
+        if obj not in self._held:
+            raise ValueError(f"the robot does not carry {obj}")
+        self._held.remove(obj)
         self._handed[obj] = recipient
-        return obj
 
     def handed_to(self, obj: str) -> str | None:
         return self._handed.get(obj)

@@ -81,7 +81,9 @@ class WorldSim:
         self._seed = scenario.seed if seed is None else seed
         streams = RandomStreams.from_seed(self._seed)
         self._now_s = 0.0
-        self._ledger = ObjectLedger(self._floorplan, scenario.objects)
+        self._ledger = ObjectLedger(
+            self._floorplan, scenario.objects, scenario.robot.carry_capacity
+        )
         self._delivered: set[str] = set()  # objects the robot put on their destination
         self._body = RobotBody(self._floorplan.start_pose)
         self._movers = MoverSchedule(
@@ -300,8 +302,8 @@ class WorldSim:
         elif isinstance(goal, PickGoal):
             problem = self._not_at(goal.place)
             failure = FailureKind.NOT_AT_PLACE
-            if problem is None and self._ledger.holding is not None:
-                problem = f"already holding {self._ledger.holding}"
+            if problem is None and self._ledger.full_handed:
+                problem = f"already carrying {', '.join(self._ledger.held)}"
                 failure = FailureKind.INVALID
             if problem is not None:
                 self._finish(record, SkillState.FAILED, problem, failure=failure)
@@ -313,9 +315,8 @@ class WorldSim:
         else:
             problem = self._not_at(goal.place)
             failure = FailureKind.NOT_AT_PLACE
-            held = self._ledger.holding
-            if problem is None and (held is None or goal.object not in (None, held)):
-                problem = f"not holding {goal.object or 'anything'}"
+            if problem is None and self._ledger.which_held(goal.object) is None:
+                problem = f"not carrying {goal.object or 'exactly one object'}"
                 failure = FailureKind.INVALID
             if problem is not None:
                 self._finish(record, SkillState.FAILED, problem, failure=failure)
@@ -396,9 +397,10 @@ class WorldSim:
         if self._fault(self._scenario.faults.place_failure):
             self._finish(record, SkillState.FAILED, "place failed", failure=FailureKind.FAULT)
             return
-        obj = self._ledger.holding
-        self._ledger.put(goal.place)
-        if obj is not None and goal.place in self._destinations.get(obj, ()):
+        obj = self._ledger.which_held(goal.object)
+        assert obj is not None, "checked when the place started"
+        self._ledger.put(obj, goal.place)
+        if goal.place in self._destinations.get(obj, ()):
             self._delivered.add(obj)
         self._log.append("object_placed", self._now_s, object=obj, place=goal.place, slot=slot)
         self._finish(record, SkillState.SUCCEEDED, f"placed {obj} at {goal.place}")
@@ -411,7 +413,9 @@ class WorldSim:
         if self._fault(self._scenario.faults.place_failure):
             self._finish(record, SkillState.FAILED, "hand-over failed", failure=FailureKind.FAULT)
             return
-        obj = self._ledger.hand_over(recipient)
+        obj = self._ledger.which_held(goal.object)
+        assert obj is not None, "checked when the hand-over started"
+        self._ledger.hand_over(obj, recipient)
         self._log.append("object_handed", self._now_s, object=obj, to=recipient, place=goal.place)
         self._finish(record, SkillState.SUCCEEDED, f"handed {obj} to {recipient}")
 

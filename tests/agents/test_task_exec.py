@@ -130,7 +130,7 @@ def test_active_waits_on_low_confidence_and_asks_for_a_verify() -> None:
     assert (asked.fact, asked.missing, asked.verify_now) == (BOOK_AT, None, False)
     assert asked.step == FETCH
     status = h.published(topics.STEP_STATUS)[0]
-    assert isinstance(status, StepStatus) and "confidence 0.32 < 0.6" in status.reason
+    assert isinstance(status, StepStatus) and "confidence 0.318 < 0.6" in status.reason
     # The verify confirmed it: the fetch starts.
     h.at(3.0)
     h.send(topics.KNOWLEDGE_DELTA, delta(3.0, change("refreshed", BOOK_AT, 3.0)))

@@ -37,7 +37,7 @@ def test_pick_of_a_moved_book_fails_and_still_costs_time(sim: WorldSim, run: Run
     assert result.reason == "book_2 is not at shelf_2"
     # Not the goal's nominal time: trying for an absent object takes the scenario's attempt time.
     assert result.elapsed_s == sim.scenario.simulation.absent_attempt_s != FETCH_S
-    assert sim.ground_truth.holding() is None
+    assert sim.ground_truth.held() == ()
 
 
 def test_pick_then_place_delivers_the_book(sim: WorldSim, run: Runner) -> None:
@@ -45,13 +45,13 @@ def test_pick_then_place_delivers_the_book(sim: WorldSim, run: Runner) -> None:
     picked = run(sim, PickGoal("book_1", "shelf_1", FETCH_S))
     assert picked.state is SkillState.SUCCEEDED and picked.failure is None
     assert picked.elapsed_s == pytest.approx(FETCH_S)
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
     assert sim.ground_truth.object_places()["book_1"] is None
     run(sim, NavigateGoal(place="table_4"))
     placed = run(sim, PlaceGoal("table_4", "book_1", nominal_s=PLACE_S))
     assert placed.state is SkillState.SUCCEEDED
     assert placed.elapsed_s == pytest.approx(PLACE_S)
-    assert sim.ground_truth.holding() is None
+    assert sim.ground_truth.held() == ()
     assert sim.ground_truth.object_places()["book_1"] == "table_4"
     assert sim.ground_truth.handed_to("book_1") is None
     [placed_record] = [r for r in sim.event_log() if r["event"] == "object_placed"]
@@ -74,7 +74,7 @@ def test_pick_and_place_need_the_robot_at_the_place(sim: WorldSim, run: Runner) 
     run(sim, NavigateGoal(place="table_4"))
     empty_handed = run(sim, PlaceGoal("table_4", nominal_s=PLACE_S))
     assert (empty_handed.state, empty_handed.failure) == (SkillState.FAILED, FailureKind.INVALID)
-    assert empty_handed.reason == "not holding anything"
+    assert empty_handed.reason == "not carrying exactly one object"
     assert empty_handed.elapsed_s == 0.0
 
 
@@ -85,9 +85,9 @@ def test_placing_another_object_than_the_held_one_is_invalid(sim: WorldSim, run:
     assert (wrong.state, wrong.failure, wrong.reason) == (
         SkillState.FAILED,
         FailureKind.INVALID,
-        "not holding book_2",
+        "not carrying book_2",
     )
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
 
 
 def test_a_second_pick_while_holding_fails(sim: WorldSim, run: Runner) -> None:
@@ -98,9 +98,36 @@ def test_a_second_pick_while_holding_fails(sim: WorldSim, run: Runner) -> None:
     assert (again.state, again.failure, again.reason) == (
         SkillState.FAILED,
         FailureKind.INVALID,
-        "already holding book_1",
+        "already carrying book_1",
     )
     assert sim.ground_truth.object_places()["book_2"] == "shelf_3"
+
+
+def test_a_cart_carries_up_to_its_capacity_and_puts_down_the_named_object(
+    library_scenario: Scenario, make_variant: Callable[..., Scenario], run: Runner
+) -> None:
+    robot = library_scenario.robot.model_dump() | {"carry_capacity": 2}
+    sim = WorldSim(make_variant(library_scenario, robot=robot))
+    run(sim, NavigateGoal(place="shelf_1"))
+    run(sim, PickGoal("book_1", "shelf_1", FETCH_S))
+    run(sim, NavigateGoal(place="shelf_3"))
+    second = run(sim, PickGoal("book_2", "shelf_3", FETCH_S))
+    assert second.state is SkillState.SUCCEEDED
+    assert sim.ground_truth.held() == ("book_1", "book_2")
+    run(sim, NavigateGoal(place="shelf_1"))
+    third = run(sim, PickGoal("book_3", "shelf_1", FETCH_S))
+    assert (third.failure, third.reason) == (FailureKind.INVALID, "already carrying book_1, book_2")
+    # Two objects carried: a place must name which one goes down.
+    run(sim, NavigateGoal(place="table_4"))
+    unnamed = run(sim, PlaceGoal("table_4", None, nominal_s=PLACE_S))
+    assert (unnamed.failure, unnamed.reason) == (
+        FailureKind.INVALID,
+        "not carrying exactly one object",
+    )
+    placed = run(sim, PlaceGoal("table_4", "book_2", nominal_s=PLACE_S))
+    assert placed.state is SkillState.SUCCEEDED
+    assert sim.ground_truth.held() == ("book_1",)
+    assert sim.ground_truth.object_places()["book_2"] == "table_4"
 
 
 def test_placing_on_a_full_place_fails_and_keeps_the_object(
@@ -117,7 +144,7 @@ def test_placing_on_a_full_place_fails_and_keeps_the_object(
     full = run(sim, PlaceGoal("table_1", "book_1", nominal_s=PLACE_S))
     assert (full.state, full.failure) == (SkillState.FAILED, FailureKind.FULL)
     assert full.reason == "table_1 has no free slot"
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
 
 
 def test_a_held_book_is_never_moved_by_scripted_movers(
@@ -129,7 +156,7 @@ def test_a_held_book_is_never_moved_by_scripted_movers(
     run(sim, PickGoal("book_1", "shelf_1", FETCH_S))
     assert sim.now_s < 60.0
     sim.advance(100.0)
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
     [skip] = [r for r in sim.event_log() if r["event"] == "mover_skip"]
     assert skip["reason"] == "book_1 is held by the robot" and skip["t_s"] == 60.0
 
@@ -145,10 +172,10 @@ def test_a_held_book_is_never_moved_by_stochastic_movers(
         run(sim, NavigateGoal(place=place))
         if run(sim, PickGoal("book_1", place, FETCH_S)).state is SkillState.SUCCEEDED:
             break
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
     start_s = sim.now_s
     sim.advance(start_s + 4000.0)
-    assert sim.ground_truth.holding() == "book_1"
+    assert sim.ground_truth.held() == ("book_1",)
     moves = [r for r in sim.event_log() if r["event"] == "mover_move" and r["t_s"] > start_s]
     assert len(moves) > 100  # movers were busy meanwhile
     assert all(r["object"] != "book_1" for r in moves)

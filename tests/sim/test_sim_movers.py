@@ -149,7 +149,7 @@ def test_an_object_handed_over_is_out_of_the_movers_reach(
     events = [{"t_s": 500.0, "object": "parcel_1", "from": "room_1", "to": "rack_2"}]
     sim = WorldSim(make_ward(movers={"events": events, "stochastic": {"rate_per_s": 0.01}}))
     for _ in range(10):  # chase patient_1, who may walk off while the robot comes
-        if sim.ground_truth.holding() is None:
+        if sim.ground_truth.held() == ():
             rack = sim.ground_truth.object_places()["parcel_1"]
             assert rack is not None
             run(sim, NavigateGoal(place=rack))

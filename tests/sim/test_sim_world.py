@@ -53,7 +53,7 @@ def test_a_hand_over_to_a_person_at_the_place_succeeds(ward_sim: WorldSim, run: 
     assert result.reason == "handed parcel_1 to patient_1"
     assert result.elapsed_s == pytest.approx(GIVE_S)
     truth = ward_sim.ground_truth
-    assert truth.holding() is None
+    assert truth.held() == ()
     assert truth.handed_to("parcel_1") == "patient_1"
     assert truth.object_places()["parcel_1"] is None  # on no place: with the patient
     assert truth.object_places()["patient_1"] == "room_1"  # the patient stays where they are
@@ -78,7 +78,7 @@ def test_a_hand_over_to_an_absent_person_fails_and_keeps_the_object(
     assert not FailureKind.ABSENT.transient
     assert result.elapsed_s == pytest.approx(GIVE_S)  # the robot tried for the goal's time
     truth = ward_sim.ground_truth
-    assert truth.holding() == "parcel_1"
+    assert truth.held() == ("parcel_1",)
     assert truth.handed_to("parcel_1") is None
     assert truth.object_places() == {
         "patient_1": "room_1",
@@ -108,7 +108,7 @@ def test_a_person_walking_off_as_the_hand_over_ends_makes_it_fail(
         FailureKind.ABSENT,
         end_s,
     )
-    assert sim.ground_truth.holding() == "parcel_1"
+    assert sim.ground_truth.held() == ("parcel_1",)
 
 
 def test_a_hand_over_needs_the_robot_at_the_place(ward_sim: WorldSim, run: Runner) -> None:
@@ -116,7 +116,7 @@ def test_a_hand_over_needs_the_robot_at_the_place(ward_sim: WorldSim, run: Runne
     result = run(ward_sim, give("room_1", "patient_1"))  # still at rack_1
     assert (result.state, result.failure) == (SkillState.FAILED, FailureKind.NOT_AT_PLACE)
     assert result.elapsed_s == 0.0
-    assert ward_sim.ground_truth.holding() == "parcel_1"
+    assert ward_sim.ground_truth.held() == ("parcel_1",)
 
 
 # -- seeing, driving ---------------------------------------------------------------------------
@@ -209,7 +209,7 @@ def test_a_failed_grasp_leaves_the_object_where_it_is(
         "grasp failed",
     )
     assert result.elapsed_s == pytest.approx(TAKE_S)
-    assert sim.ground_truth.holding() is None
+    assert sim.ground_truth.held() == ()
     assert sim.ground_truth.object_places()["parcel_1"] == "rack_1"
     # An absent object fails as absent, whatever the grasp would have done.
     absent = run(sim, PickGoal("parcel_2", "rack_1", TAKE_S))
@@ -227,5 +227,5 @@ def test_a_failed_place_or_hand_over_keeps_the_object(
     result = run(sim, PlaceGoal("room_1", "parcel_1", recipient=recipient, nominal_s=GIVE_S))
     assert (result.state, result.failure) == (SkillState.FAILED, FailureKind.FAULT)
     assert result.reason == ("place failed" if recipient is None else "hand-over failed")
-    assert sim.ground_truth.holding() == "parcel_1"
+    assert sim.ground_truth.held() == ("parcel_1",)
     assert sim.ground_truth.handed_to("parcel_1") is None

@@ -4,7 +4,7 @@
 robot:
   at: robot-at
   here: here
-  initial: ["hands-free()"]
+  initial: []
 
 costs:
   travel: travel-cost

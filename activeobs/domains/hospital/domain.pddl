@@ -1,5 +1,7 @@
-; A hospital: medicine kept in pharmacy cabinets, patients in rooms. The robot takes a medicine
-; from a cabinet and gives it to its patient, in whatever room the patient is. Costs are
+; A hospital: medicine kept in pharmacy cabinets, patients in rooms. The robot takes medicines
+; from cabinets into its cart's drawers and gives each to its patient, in whatever room the
+; patient is. The cart holds them all, so no plan frees its hands by giving a medicine to the
+; wrong patient. Costs are
 ; deciseconds, set per problem.
 (define (domain hospital)
   (:requirements :strips :typing :action-costs)
@@ -14,7 +16,6 @@
     (in ?m - medicine ?c - cabinet)
     (at ?p - patient ?r - room)
     (carrying ?m - medicine)
-    (hands-free)
     (given ?m - medicine ?p - patient))
   (:functions
     (travel-cost ?from - location ?to - location) - number
@@ -36,12 +37,12 @@
 
   (:action take
     :parameters (?m - medicine ?c - cabinet)
-    :precondition (and (robot-at ?c) (in ?m ?c) (hands-free))
-    :effect (and (not (in ?m ?c)) (carrying ?m) (not (hands-free))
+    :precondition (and (robot-at ?c) (in ?m ?c))
+    :effect (and (not (in ?m ?c)) (carrying ?m)
                  (increase (total-cost) (take-cost))))
 
   (:action give
     :parameters (?m - medicine ?p - patient ?r - room)
     :precondition (and (robot-at ?r) (at ?p ?r) (carrying ?m))
-    :effect (and (given ?m ?p) (not (carrying ?m)) (hands-free)
+    :effect (and (given ?m ?p) (not (carrying ?m))
                  (increase (total-cost) (give-cost)))))
