@@ -34,7 +34,7 @@ def user_errors() -> Iterator[None]:
     try:
         yield
     except ActiveObsError as exc:
-        # soft_wrap: one problem stays on one line; markup off: "books[1]" is not a style tag.
+        # soft_wrap: one problem stays on one line; markup off: "objects[1]" is not a style tag.
         Console(stderr=True, soft_wrap=True).print(
             str(exc), style="red", markup=False, highlight=False
         )

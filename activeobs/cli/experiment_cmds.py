@@ -29,7 +29,7 @@ DEFAULT_SCHEMES = "active,reactive,accompanying,oracle"
 
 # Short headers keep the table within 80 columns; the key printed under it spells them out.
 TABLE_KEY = (
-    "ok: share of runs that delivered every book; path, time: mean ± sd; ratio: mean / the "
+    "ok: share of runs that did every task; path, time: mean ± sd; ratio: mean / the "
     "oracle's mean; fail: failed task behaviors per run; obs: observations per run; over: "
     "deadline overruns, all runs"
 )

@@ -38,6 +38,7 @@ from matplotlib.ticker import MultipleLocator
 from activeobs.core.atomic import write_bytes_atomic
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
+from activeobs.domains.registry import make_domain
 from activeobs.experiments.experiment import RunKey, RunRecord, load_records, trace_path
 from activeobs.scenario import load_scenario
 from activeobs.scenario.schema import Scenario
@@ -66,9 +67,6 @@ ARROW_WIDTH_M = 0.26
 VIEW_CONE_RANGE_M = 0.9
 _REFERENCE_DIAGONAL_M = math.hypot(16.0, 10.0)
 
-# Timeline rows of the library domain: task lanes first, navigation next to the observations
-# that suspend it. Behaviors of other domains get rows of their own after these.
-TASK_LANES = ("fetch", "place", "goto_shelf", "goto_table")
 OBSERVATION_LANES = ("verify", "search")
 
 
@@ -622,10 +620,20 @@ class _Bars:
     cancelled_at_s: list[float] = field(default_factory=list)
 
 
-def timeline_lanes(views: Sequence[TraceView]) -> tuple[list[str], list[str]]:
-    """(task lanes, observation lanes): the library's in a fixed order, then any others."""
+def task_lanes_of(scenario: Scenario) -> list[str]:
+    """The domain's task behaviors as timeline rows: its own order, navigations last (next to
+    the observations that suspend them)."""
+    specs = make_domain(scenario).task_specs
+    return sorted(specs, key=lambda name: specs[name].is_navigation)
+
+
+def timeline_lanes(
+    views: Sequence[TraceView], task_order: Sequence[str] = ()
+) -> tuple[list[str], list[str]]:
+    """(task lanes, observation lanes): `task_order` and the paper's two observation kinds
+    first, then any other behavior the traces show."""
     names = {(s.category, s.name) for view in views for s in view.behaviors}
-    tasks = list(TASK_LANES) + sorted(n for c, n in names if c == "task" and n not in TASK_LANES)
+    tasks = list(task_order) + sorted(n for c, n in names if c == "task" and n not in task_order)
     observations = list(OBSERVATION_LANES) + sorted(
         n for c, n in names if c != "task" and n not in OBSERVATION_LANES
     )
@@ -688,9 +696,14 @@ def _draw_lanes(
     return suspensions, failures, cancels
 
 
-def timeline_figure(records: Sequence[RunRecord], views: Mapping[str, TraceView]) -> Figure:
+def timeline_figure(
+    records: Sequence[RunRecord],
+    views: Mapping[str, TraceView],
+    task_order: Sequence[str] = (),
+) -> Figure:
     """A Gantt chart per scheme (its lowest-seed run): a hatched segment is a task behavior
-    suspended while an observation has the robot."""
+    suspended while an observation has the robot. `task_order`: the task rows' order (see
+    `task_lanes_of`)."""
     first = first_runs(records)
     schemes = _ordered(list(first))
     panel_in = 2.15
@@ -700,7 +713,7 @@ def timeline_figure(records: Sequence[RunRecord], views: Mapping[str, TraceView]
         left=0.085, right=0.985, top=1.0 - 0.75 / height_in, bottom=0.5 / height_in, hspace=0.42
     )
     end_s = max(r.metrics.total_time_s for r in first.values())
-    task_lanes, observation_lanes = timeline_lanes(list(views.values()))
+    task_lanes, observation_lanes = timeline_lanes(list(views.values()), task_order)
     labels = task_lanes + observation_lanes
     rows = {("task", n): i for i, n in enumerate(task_lanes)} | {
         ("observation", n): len(task_lanes) + i for i, n in enumerate(observation_lanes)
@@ -794,7 +807,7 @@ def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS) -> list[Pat
         if ablation
         else ("path_time", path_time_figure(records)),
         ("step_times", step_times_figure(plain)),
-        ("timeline", timeline_figure(plain, views)),
+        ("timeline", timeline_figure(plain, views, task_lanes_of(scenario))),
     ):
         written += save_figure(fig, figures_dir, stem, formats)
     return written

@@ -17,6 +17,7 @@ from matplotlib.text import Annotation
 
 from activeobs.experiments.experiment import RunRecord, load_records, run_experiment
 from activeobs.scenario import Scenario, load_scenario
+from activeobs.scenario.loader import resolve_scenario_path
 from activeobs.scenario.schema import Movers
 from activeobs.sim import WorldSim
 from activeobs.viz.figures import (
@@ -28,7 +29,9 @@ from activeobs.viz.figures import (
     initial_object_places,
     make_figures,
     read_trace_view,
+    task_lanes_of,
     timeline_figure,
+    timeline_lanes,
     trajectories_figure,
 )
 from activeobs.world.floorplan import FloorPlan
@@ -222,6 +225,23 @@ def test_timeline_hatches_suspensions_and_failures(
     assert "xx" in hatches["reactive"]  # the failed fetch
     assert hatches["oracle"] == set()
     assert "1 cancelled" in panels["active"].get_title(loc="left")
+
+
+@pytest.mark.parametrize(
+    ("name", "lanes"),
+    [
+        ("library", ["fetch", "place", "goto_shelf", "goto_table"]),
+        ("hospital", ["take", "give", "goto_cabinet", "goto_room"]),
+    ],
+)
+def test_timeline_rows_are_the_domains_behaviors_navigations_last(
+    name: str, lanes: list[str]
+) -> None:
+    assert task_lanes_of(load_scenario(resolve_scenario_path(name))) == lanes
+    # A behavior no domain declares still gets a row, after the declared ones.
+    extra = BehaviorSpan("b1", "task", "wave", (), 0.0, 1.0, "end")
+    tasks, observations = timeline_lanes([TraceView((extra,), ())], lanes)
+    assert tasks == [*lanes, "wave"] and observations == ["verify", "search"]
 
 
 # --- files ----------------------------------------------------------------------------------------
