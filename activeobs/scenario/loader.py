@@ -111,14 +111,19 @@ def parse_scenario(
 
 def _resolve_domain(scenario: Scenario, base_dir: Path | None) -> Scenario:
     """A domain folder named relative to the scenario file, made absolute: the scenario then
-    means the same wherever it is read from (an experiment folder keeps a copy)."""
+    means the same wherever it is read from (an experiment folder keeps a copy), and never
+    means a folder of the working directory. Only a bare name found nowhere stays as it is, so
+    that its error can suggest a registered domain."""
     from activeobs.domains.registry import domain_names
 
     if scenario.domain in domain_names() or base_dir is None:
         return scenario
     folder = Path(scenario.domain)
-    if not folder.is_absolute() and (base_dir / folder).is_dir():
-        return scenario.model_copy(update={"domain": str((base_dir / folder).resolve())})
+    if folder.is_absolute():
+        return scenario
+    here = base_dir / folder
+    if here.is_dir() or folder.name != scenario.domain or folder.exists():
+        return scenario.model_copy(update={"domain": str(here.resolve())})
     return scenario
 
 

@@ -128,7 +128,7 @@ def test_section_of_the_wrong_type(make_variant) -> None:
     problem = variant.problem(_error(variant), variant.line_of("robot: 0.3"), "robot")
     assert problem.endswith(
         "expected a mapping with keys: radius_m, linear_speed_mps, angular_speed_radps, "
-        "standoff_m, start, got 0.3"
+        "standoff_m, carry_capacity, start, got 0.3"
     )
 
 
