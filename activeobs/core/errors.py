@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 
 class ActiveObsError(Exception):
     """Base class for errors caused by user input or configuration."""
@@ -13,5 +15,36 @@ class ScenarioError(ActiveObsError):
     def __init__(self, path: str, problems: list[str]) -> None:
         self.path = path
         self.problems = problems
+        if len(problems) == 1 and problems[0].startswith(f"{path}:"):
+            super().__init__(problems[0])  # one problem that names its file: one line
+            return
         lines = "\n".join(f"  - {p}" for p in problems)
         super().__init__(f"{path}: {len(problems)} problem(s)\n{lines}")
+
+
+@dataclass(frozen=True)
+class ContractProblem:
+    """One broken item of a plugin's contract: what it is, and what was expected of it."""
+
+    item: str
+    expected: str
+
+    def __str__(self) -> str:
+        return f"{self.item}: {self.expected}"
+
+
+class ContractError(ActiveObsError):
+    """A plugin (a domain, a simulator backend) breaks the contract of its kind.
+
+    `plugin` names it (such as "domain 'name'"), `problems` lists each broken item and what was
+    expected of it, one line each (see `activeobs.plugins`)."""
+
+    def __init__(self, plugin: str, problems: list[ContractProblem]) -> None:
+        self.plugin = plugin
+        self.problems = problems
+        lines = "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"{plugin}: {len(problems)} contract problem(s)\n{lines}")
+
+    def items(self) -> tuple[str, ...]:
+        """The broken items, in the order found."""
+        return tuple(p.item for p in self.problems)

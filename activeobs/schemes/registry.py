@@ -29,6 +29,9 @@ class SchemeRegistry:
             raise ValueError(f"scheme {name!r} is already registered")
         self._factories[name] = factory
 
+    def unregister(self, name: str) -> None:
+        self._factories.pop(name, None)
+
     def get(self, spec: str) -> ObservationScheme:
         """A fresh scheme for `spec`: a registered name, optionally with options (see
         `activeobs.schemes.options`). Its `name` is the spec in canonical form."""
@@ -51,6 +54,10 @@ DEFAULT_REGISTRY = SchemeRegistry()
 
 def register_scheme(name: str, factory: SchemeFactory) -> None:
     DEFAULT_REGISTRY.register(name, factory)
+
+
+def unregister_scheme(name: str) -> None:
+    DEFAULT_REGISTRY.unregister(name)
 
 
 def get_scheme(name: str) -> ObservationScheme:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import statistics
+from collections.abc import Iterator
 from pathlib import Path
 
 import msgspec
@@ -33,7 +34,7 @@ from activeobs.runtime.outcome import Outcome
 from activeobs.scenario import load_scenario
 from activeobs.schemes.base import Confidence
 from activeobs.schemes.baselines import OracleScheme
-from activeobs.schemes.registry import available_schemes, register_scheme
+from activeobs.schemes.registry import register_scheme, unregister_scheme
 
 runner = CliRunner()
 CRASHING = "explodes"
@@ -53,8 +54,12 @@ class _ExplodingScheme(OracleScheme):
         raise RuntimeError(CRASH_MESSAGE)
 
 
-if CRASHING not in available_schemes():
+@pytest.fixture(autouse=True, scope="module")
+def _crashing_scheme() -> Iterator[None]:
+    """Registered for this module only (forked workers inherit it), then gone again."""
     register_scheme(CRASHING, _ExplodingScheme)
+    yield
+    unregister_scheme(CRASHING)
 
 
 def _args(out: Path, *, jobs: int, schemes: tuple[str, ...] = SCHEMES) -> list[str]:

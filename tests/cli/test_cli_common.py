@@ -26,15 +26,25 @@ def _app(error: Exception) -> typer.Typer:
 
 
 def test_user_error_is_one_message_on_stderr_and_exit_2() -> None:
-    error = ScenarioError("s.yaml", ["s.yaml:3: books[1].place: unknown place 'x' " + "y" * 150])
+    error = ScenarioError(
+        "s.yaml",
+        ["s.yaml:3: objects[1].at: unknown place 'x' " + "y" * 150, "s.yaml:4: seed: expected"],
+    )
     result = CliRunner().invoke(_app(error), ["fail"])
     assert result.exit_code == USER_ERROR_EXIT_CODE == 2
     assert result.stdout == ""
     # Not wrapped at the terminal width, and "[1]" is not eaten as rich markup.
     assert result.stderr.splitlines() == [
-        "s.yaml: 1 problem(s)",
-        "  - s.yaml:3: books[1].place: unknown place 'x' " + "y" * 150,
+        "s.yaml: 2 problem(s)",
+        "  - s.yaml:3: objects[1].at: unknown place 'x' " + "y" * 150,
+        "  - s.yaml:4: seed: expected",
     ]
+
+
+def test_a_single_problem_that_names_its_file_is_one_line() -> None:
+    error = ScenarioError("s.yaml", ["s.yaml:3: seed: expected an integer, got 'x'"])
+    result = CliRunner().invoke(_app(error), ["fail"])
+    assert result.stderr == "s.yaml:3: seed: expected an integer, got 'x'\n"
 
 
 def test_any_activeobs_error_is_reported() -> None:

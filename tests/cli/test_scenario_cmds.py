@@ -56,7 +56,9 @@ def test_validate_bad_file_exits_2_with_every_problem(tmp_path: Path) -> None:
 def test_validate_unknown_name_exits_2() -> None:
     result = runner.invoke(app, ["validate", "libary"])
     assert result.exit_code == 2
-    assert "libary: no such file, and no packaged scenario of that name (library)" in result.stderr
+    expected = "libary: no such file, and no packaged scenario of that name"
+    assert f"{expected} (hospital, library, warehouse)" in result.stderr
+    assert result.stderr.count("\n") == 1  # one line
     assert "Traceback" not in result.output
 
 

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import pytest
 
+from activeobs.core.errors import ActiveObsError
 from activeobs.scenario import Scenario
 from activeobs.sim import WorldSim, make
 from activeobs.sim.registry import SimRegistry, names
@@ -17,12 +18,12 @@ def test_the_world_simulator_is_registered(library_scenario: Scenario) -> None:
 
 def test_unknown_and_duplicate_names(library_scenario: Scenario) -> None:
     registry = SimRegistry()
-    with pytest.raises(ValueError, match=r"unknown simulator 'gazebo' \(known: none\)"):
+    with pytest.raises(ActiveObsError, match=r"unknown simulator 'gazebo'; known: none"):
         registry.make("gazebo", library_scenario)
     registry.register("mine", WorldSim)
     with pytest.raises(ValueError, match="already registered"):
         registry.register("mine", WorldSim)
     registry.register("mine", WorldSim, replace=True)
     assert registry.names() == ("mine",)
-    with pytest.raises(ValueError, match=r"known: world"):
+    with pytest.raises(ActiveObsError, match=r"unknown simulator 'gazebo'; known: world"):
         make("gazebo", library_scenario)
