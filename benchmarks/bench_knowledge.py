@@ -16,10 +16,15 @@ import random
 import time
 from collections.abc import Callable
 
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.knowledge import ExponentialDecay, KnowledgeBase, Source
 
 THRESHOLD = 0.6
+
+
+def on(book: str, place: str) -> Fact:
+    """The library domain's location fact."""
+    return Fact("on", (book, place))
 
 
 def populated(n_facts: int, rng: random.Random) -> tuple[KnowledgeBase, list[Fact]]:

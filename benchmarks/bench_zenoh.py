@@ -23,11 +23,18 @@ import time
 from msgspec.structs import replace
 
 from activeobs.domain.behaviors import TaskStep
-from activeobs.domain.facts import on
+from activeobs.domain.facts import Fact
 from activeobs.runtime.messages import Envelope, RunFinished, TaskSequence, decode, encode
 from activeobs.transport import InboxQueue, TransportConfig, ZenohTransport
 
 SITE, ROBOT = "bench", "r1"
+
+
+def on(book: str, place: str) -> Fact:
+    """The library domain's location fact."""
+    return Fact("on", (book, place))
+
+
 PING, PONG, ECHO, BURST, DONE, STOP = (
     "bench/ping",
     "bench/pong",

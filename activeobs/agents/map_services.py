@@ -67,8 +67,8 @@ class FloorPlanServices:
         motion = MotionModel.from_scenario(scenario.robot)
         camera = CameraModel.from_scenario(scenario.camera)
         sampled = Viewpoints(floorplan, camera, planner)
-        # Where the robot stands to fetch is the best viewpoint when it covers the place: a
-        # verify right before a fetch then leaves the robot where the fetch needs it.
+        # Where the robot stands to pick up is the best viewpoint when it covers the place: a
+        # verify right before a pick-up then leaves the robot where the pick-up needs it.
         viewpoints = {
             name: (
                 (place.access_pose,) if camera.covers(place.access_pose, place, floorplan) else ()

@@ -1,5 +1,5 @@
-"""Task execution agents, one per task behavior of the domain (for the library: go to bookshelf,
-go to table, fetch, place).
+"""Task execution agents, one per task behavior of the domain (such as go to a place, pick an
+object up, put it down).
 
 Each watches its step's preconditions against knowledge: when one is missing (or, as the scheme
 says, stale) it asks for an observation decision and waits; when scheduled and satisfied it
@@ -66,8 +66,8 @@ class _Active:
 
 class TaskExecAgent(Agent):
     """Executes one behavior kind. `observes_before` says whether the scheme's precondition
-    gate applies right before this behavior (it does for fetch, where the robot stands in front
-    of the shelf; a navigation only refuses to start toward a missing fact)."""
+    gate applies right before this behavior (it does for picking an object up, where the robot
+    stands in front of its place; a navigation only refuses to start toward a missing fact)."""
 
     def __init__(
         self,

@@ -20,10 +20,10 @@ import msgspec
 
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.core.errors import ActiveObsError
+from activeobs.distributed.durable import DurableKnowledgeHost
 from activeobs.distributed.spec import LaunchSpec, build_named_agent, transport_config
 from activeobs.knowledge.base import KnowledgeBase
 from activeobs.knowledge.store import KnowledgeStore
-from activeobs.runtime.durable import DurableKnowledgeHost
 from activeobs.runtime.remote import AgentHost
 
 

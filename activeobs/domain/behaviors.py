@@ -21,19 +21,20 @@ class ObservationKind(StrEnum):
 class TaskStep(msgspec.Struct, frozen=True):
     """One task behavior of a planned sequence.
 
-    `preconditions` lists the observable facts the behavior needs (for fetch: on(book, place)).
-    A precondition whose place is unknown has `None` in `place` and `missing` names the book:
-    the plan could only be completed up to that fact, so pi_s must find it first.
+    `preconditions` lists the observable facts the behavior needs (for picking an object up:
+    at(object, place)). A precondition whose place is unknown has `None` in `place` and
+    `missing` names the object: the plan could only be completed up to that fact, so pi_s must
+    find it first.
     """
 
     step_id: str
-    behavior: str  # goto_shelf | goto_table | fetch | place (from the domain)
+    behavior: str  # a task behavior name of the domain
     args: tuple[str, ...]
     preconditions: tuple[Fact, ...] = ()
     missing: tuple[str, ...] = ()  # objects whose location the step needs and nobody knows
     estimate_s: float = 0.0
     max_duration_s: float | None = None
-    target_place: str | None = None  # where the robot must be (navigation goal, fetch place)
+    target_place: str | None = None  # where the robot must be (navigation goal, pick-up place)
 
 
 class ObservationGoal(msgspec.Struct, frozen=True):

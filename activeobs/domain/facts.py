@@ -1,4 +1,4 @@
-"""Ground facts such as on(book_2, shelf_2)."""
+"""Ground facts such as at(item_2, rack_2)."""
 
 from __future__ import annotations
 
@@ -20,13 +20,9 @@ class Fact(msgspec.Struct, frozen=True, order=True):
 
     @classmethod
     def parse(cls, text: str) -> Fact:
-        """Parse 'on(book_2, shelf_2)'."""
+        """Parse 'at(item_2, rack_2)'."""
         match = _FACT_RE.match(text)
         if match is None:
             raise ValueError(f"not a fact: {text!r}; expected predicate(arg, ...)")
         args = tuple(a.strip() for a in match.group(2).split(",") if a.strip())
         return cls(match.group(1), args)
-
-
-def on(book: str, place: str) -> Fact:
-    return Fact("on", (book, place))

@@ -102,8 +102,8 @@ class Domain(ABC):
 
     @abstractmethod
     def goal_objects(self, goal: Fact) -> tuple[str, ...]:
-        """The objects a goal is about, that the plan must find: the book of on(book, table),
-        the medicine and the patient of delivered(medicine, patient)."""
+        """The objects a goal is about, that the plan must find: the object of
+        at(object, destination), the item and the recipient of delivered(item, recipient)."""
 
     @abstractmethod
     def plan(

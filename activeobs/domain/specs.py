@@ -23,7 +23,7 @@ NAVIGATE = "navigate"  # the skill of the behaviors an observation may suspend
 
 
 class AtomTemplate(msgspec.Struct, frozen=True):
-    """A literal over parameters, such as on(?b, ?s) or not hand-empty().
+    """A literal over parameters, such as at(?o, ?p) or not hand-empty().
 
     Arguments starting with '?' are parameters; any other argument is a constant.
     """
@@ -49,7 +49,7 @@ class Parameter(msgspec.Struct, frozen=True):
 
 
 class Observable(msgspec.Struct, frozen=True):
-    """A predicate the robot observes, such as on(?b - book, ?p - furniture): `object_index`
+    """A predicate the robot observes, such as at(?o - item, ?p - location): `object_index`
     and `place_index` say which argument is which. An object is at one place at a time."""
 
     predicate: str

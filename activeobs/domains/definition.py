@@ -28,11 +28,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Annotated
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from unified_planning.model import FNode, InstantaneousAction, Problem
 
-from activeobs.core.errors import ActiveObsError
+from activeobs.core.errors import ActiveObsError, ScenarioError
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
 from activeobs.domain.specs import (
@@ -43,7 +42,10 @@ from activeobs.domain.specs import (
     Parameter,
     TaskBehaviorSpec,
 )
-from activeobs.scenario.yaml_io import StrictLoader
+from activeobs.scenario.problems import Problem as FieldProblem
+from activeobs.scenario.problems import format_loc
+from activeobs.scenario.schema_errors import translate_errors
+from activeobs.scenario.yaml_io import YamlDocument, read_yaml
 
 DOMAIN_FILE = "domain.pddl"
 BEHAVIORS_FILE = "behaviors.yaml"
@@ -61,13 +63,17 @@ SKILLS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = MappingProxyType
 
 
 class DomainError(ActiveObsError):
-    """A domain directory is invalid. `problems` holds one line per problem."""
+    """A domain directory is invalid. `problems` holds one line per problem, each starting
+    with the file (and line, where known) it is about."""
 
     def __init__(self, path: Path, problems: list[str]) -> None:
         self.path = path
-        self.problems = problems
-        lines = "\n".join(f"  - {p}" for p in problems)
-        super().__init__(f"{path}: {len(problems)} problem(s)\n{lines}")
+        self.problems = [p if p.startswith(f"{path}") else f"{path}: {p}" for p in problems]
+        if len(self.problems) == 1:
+            super().__init__(self.problems[0])
+            return
+        lines = "\n".join(f"  - {p}" for p in self.problems)
+        super().__init__(f"{path}: {len(self.problems)} problem(s)\n{lines}")
 
 
 class _Model(BaseModel):
@@ -152,18 +158,26 @@ class DomainDefinition:
         for path in (domain_path, behaviors_path):
             if not path.is_file():
                 raise DomainError(directory, [f"{path.name}: missing; a domain folder holds it"])
+        source = str(behaviors_path)
         try:
-            # YAML 1.2 scalars, so that a predicate named `on` stays a string.
-            raw = yaml.load(behaviors_path.read_text(encoding="utf-8"), Loader=StrictLoader)
-            behaviors = BehaviorsFile.model_validate(raw)
+            document = read_yaml(behaviors_path.read_text(encoding="utf-8"), source)
+        except ScenarioError as exc:  # a YAML syntax error, already one line with its place
+            raise DomainError(behaviors_path, exc.problems) from None
+        except UnicodeDecodeError as exc:
+            raise DomainError(behaviors_path, [f"not UTF-8 text ({exc.reason})"]) from None
+        try:
+            behaviors = BehaviorsFile.model_validate(document.data)
         except ValidationError as exc:
-            problems = [
-                f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-            ]
-            raise DomainError(behaviors_path, problems) from None
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            raise DomainError(behaviors_path, [str(exc)]) from None
-        return cls(directory, domain_path.read_text(encoding="utf-8"), behaviors)
+            problems = translate_errors(exc.errors(include_url=False), BehaviorsFile)
+            raise DomainError(behaviors_path, [_at(document, p) for p in problems]) from None
+        try:
+            return cls(directory, domain_path.read_text(encoding="utf-8"), behaviors)
+        except DomainError as exc:
+            if exc.path != behaviors_path:
+                raise
+            # The checks name a field path: give each its line in the file.
+            located = [_at(document, _as_problem(p, source)) for p in exc.problems]
+            raise DomainError(behaviors_path, located) from None
 
     # -- what the PDDL says ----------------------------------------------------------------------
 
@@ -316,6 +330,21 @@ def _parse_template(path: Path, pddl_text: str) -> Problem:
     return problem
 
 
+def _at(document: YamlDocument, problem: FieldProblem) -> str:
+    line = document.line_of(problem.loc)
+    where = f"{document.source}:{line}" if line is not None else document.source
+    return f"{where}: {format_loc(problem.loc)}: {problem.message}"
+
+
+def _as_problem(text: str, source: str) -> FieldProblem:
+    """A check's line (`[source: ]a.b.c: message`) back as a field path and a message."""
+    text = text.removeprefix(f"{source}: ")
+    head, sep, message = text.partition(": ")
+    if not sep or " " in head:
+        return FieldProblem((), text)
+    return FieldProblem(tuple(head.split(".")), message)
+
+
 def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
     """Every disagreement between behaviors.yaml and the PDDL, one line each."""
     problems: list[str] = []
@@ -379,7 +408,8 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
         problems += [
             f"task_behaviors.{name}: no parameter ?{p}" for p in used if p not in action_params
         ]
-        skill = SKILLS.get(entry.skill)
+        # A scan is an observation's skill: a task behavior that scans would have no goal.
+        skill = SKILLS.get(entry.skill) if entry.skill != "scan" else None
         if skill is None:
             problems.append(
                 f"task_behaviors.{name}.skill: unknown skill {entry.skill!r}; known: "

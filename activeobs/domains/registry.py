@@ -9,6 +9,7 @@ folder) is built by that `PddlDomain` subclass; otherwise by `PddlDomain` itself
 from __future__ import annotations
 
 import importlib.util
+import traceback
 from functools import cache
 from importlib.resources import files
 from pathlib import Path
@@ -80,21 +81,36 @@ def domain_class(definition: DomainDefinition) -> type[PddlDomain]:
     plugin = definition.behaviors.plugin
     if plugin is None:
         return PddlDomain
-    module, _, attribute = plugin.partition(":")
     what = f"{definition.path / BEHAVIORS_FILE}: plugin"
+    module, _, attribute = plugin.partition(":")
     if module.endswith(".py"):
-        path = definition.path / module
-        spec = importlib.util.spec_from_file_location(f"activeobs_plugin_{path.stem}", path)
-        if spec is None or spec.loader is None or not path.is_file():
-            raise ActiveObsError(f"{what}: no file {path}")
-        loaded = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(loaded)
-        cls = getattr(loaded, attribute, None)
+        cls = _class_in_file(str(definition.path / module), attribute, what)
     else:
         cls = load_entry(plugin, what=what)
     if not (isinstance(cls, type) and issubclass(cls, PddlDomain)):
         raise ActiveObsError(f"{what}: {plugin} is not a PddlDomain subclass")
     return cls
+
+
+@cache
+def _class_in_file(file: str, attribute: str, what: str) -> object:
+    """`attribute` of a Python file, executed once per process. A file that raises is the
+    user's mistake: one line naming it and the error, not a traceback."""
+    path = Path(file)
+    spec = importlib.util.spec_from_file_location(f"activeobs_plugin_{path.stem}", path)
+    if spec is None or spec.loader is None or not path.is_file():
+        raise ActiveObsError(f"{what}: no file {path}")
+    loaded = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(loaded)
+    except Exception as exc:  # any error of the user's file, reported with where it came from
+        lines = [f.lineno for f in traceback.extract_tb(exc.__traceback__) if f.filename == file]
+        where = f"{path}:{lines[-1]}" if lines else str(path)
+        message = f"{what}: {where} fails to load: {type(exc).__name__}: {exc}"
+        raise ActiveObsError(message) from None
+    if not hasattr(loaded, attribute):
+        raise ActiveObsError(f"{what}: {path} has no {attribute}")
+    return getattr(loaded, attribute)
 
 
 def make_domain(scenario: Scenario) -> PddlDomain:

@@ -225,7 +225,7 @@ class KnowledgeBase:
 
     def value_of(self, predicate: str, key_args: tuple[str, ...]) -> Belief | None:
         """The positive belief of a functional predicate with these key arguments (where is
-        book_2: value_of("on", ("book_2",)))."""
+        obj_2: value_of("at", ("obj_2",)) for a predicate at(object, place))."""
         arity = self._functional.get(predicate)
         if arity is None:
             raise ValueError(f"{predicate} is not functional here: {sorted(self._functional)}")

@@ -1,4 +1,4 @@
-"""A durable journal of the knowledge base in SQLite (standard library).
+"""A durable journal of the knowledge base in SQLite (Python's built-in sqlite3).
 
 The knowledge base is an append-only journal of changes, so persisting it means appending the
 new entries. A restarted knowledge agent replays the journal and has every fact, with its

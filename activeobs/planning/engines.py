@@ -1,9 +1,9 @@
-"""Task planners behind one interface, each a thin adapter around an off-the-shelf engine.
+"""Task planners behind one interface, each a thin adapter around an existing engine.
 
 A `TaskPlanner` takes a unified_planning `Problem` and a time budget and returns a `PlanResult`.
 The adapters write the problem as PDDL with unified_planning's `PDDLWriter`, run the engine as a
 child process (see `activeobs.planning.process`) and map the plan back through the writer's name
-table. They do not go through unified_planning's engine wrappers because those cannot guarantee
+map. They do not go through unified_planning's engine wrappers because those cannot guarantee
 what a robot needs from a planner call:
 
 - a hard deadline that leaves no planner process behind: the wrappers signal Fast Downward's
@@ -141,7 +141,7 @@ def _parse_plan(
         tokens = line[1:-1].split()
         if not tokens:
             raise ValueError("empty plan step")
-        # Engines lower-case names (PDDL is case-insensitive); so does the writer's name table.
+        # Engines lower-case names (PDDL is case-insensitive); so does the writer's name map.
         try:
             names = [_item_name(item_named(token.lower())) for token in tokens]
         except KeyError as exc:
@@ -172,7 +172,7 @@ def _anytime(improve_s: float) -> str:
 def fast_downward_search(config: str, *, improve_s: float = 0.5) -> str:
     """The `--search` argument of Fast Downward's search binary for a named configuration.
 
-    Measured on synthetic libraries (benchmarks/bench_planning.py), plan cost relative to the
+    Measured on synthetic scenarios (benchmarks/bench_planning.py), plan cost relative to the
     optimum and time per call: `anytime` (the default) is optimal or within a few percent up to
     10 deliveries and takes at most the first plan's time plus 2 * `improve_s`; `greedy` is its
     first phase alone (10-15 % above the optimum, fastest with costs); `lama-first` ignores

@@ -30,7 +30,7 @@ class PlanResult:
 
     `actions` is empty unless `status` is SOLVED (an empty plan is SOLVED when the goals already
     hold). `cost` is the plan's total action cost as the engine reported it, in the problem's own
-    cost units (deciseconds for the library domain), or None if the engine does not report it.
+    cost units (deciseconds for the shipped domains), or None if the engine does not report it.
     """
 
     status: PlanStatus

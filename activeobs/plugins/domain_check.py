@@ -31,6 +31,7 @@ specs disagree with its PDDL explains nothing.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -139,7 +140,8 @@ def _build(domain: Domain | str | Path, scenario: Scenario) -> tuple[str, PddlDo
 
 
 def _problem_of(line: str, path: Path) -> ContractProblem:
-    """A loader's problem line (`item: what is wrong`) as a contract problem."""
+    """A loader's problem line (`file[:line]: item: what is wrong`) as a contract problem."""
+    line = re.sub(rf"^{re.escape(str(path))}(:\d+)?: ", "", line)
     item, sep, what = line.partition(": ")
     if not sep or " " in item:
         return ContractProblem(path.name, line)

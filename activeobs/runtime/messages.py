@@ -265,7 +265,7 @@ class BehaviorEvent(msgspec.Struct, frozen=True, tag="behavior_event"):
 
     behavior_id: str
     category: str  # task | observation
-    name: str  # goto_shelf, fetch, ..., verify, search
+    name: str  # the domain's behavior names, verify, search
     args: tuple[str, ...]
     event: str  # start | suspend | resume | end | fail | withdraw
     t_s: float

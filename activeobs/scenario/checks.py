@@ -28,12 +28,17 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
     if scenario.schema_version != SCHEMA_VERSION:
         # Under another version the rest of the file may mean something else: stop here.
         return [version_problem(scenario.schema_version)]
-    from activeobs.domains.registry import domain_names, load_definition
+    from activeobs.domains.definition import DomainError
+    from activeobs.domains.registry import domain_class, domain_names, load_definition
 
     problems = _check_unique_names(scenario)
     problems += _check_simulator(scenario)
     try:
         domain = load_definition(scenario.domain)
+        domain_class(domain)  # a plugin that does not load would only fail when a run starts
+    except DomainError as exc:
+        # One line per problem of the domain's own files, each naming its file.
+        problems += [Problem(("domain",), p) for p in exc.problems]
     except ActiveObsError as exc:
         # The checks that need no domain still run: one validation lists all it can.
         message = str(exc).replace("\n", " ") + did_you_mean(scenario.domain, domain_names())

@@ -3,8 +3,8 @@
 - reactive (the ROSPlan style): plan and dispatch; observe only when a task behavior fails or its
   precondition is missing at dispatch, then search in the scenario's order and replan.
 - accompanying (the AutoRobot style): verify each behavior's preconditions right before it runs
-  (at the shelf, before the fetch); on inconsistency, search in the same order.
-- oracle: starts knowing every book's true place; never needs to observe. The lower bound.
+  (at the object's place, before picking it up); on inconsistency, search in the same order.
+- oracle: starts knowing every object's true place; never needs to observe. The lower bound.
 """
 
 from __future__ import annotations

@@ -2,8 +2,7 @@
 
 A world of places, objects that lie on them and people who stand at them, movers who carry
 objects around or walk, a camera that reads markers, and a robot with navigate, scan, pick and
-place skills; everything is configured by the scenario, whatever its domain (a library, a
-warehouse, a hospital).
+place skills; everything is configured by the scenario, whatever its domain.
 
 Time moves only through `advance`. Everything that happens inside an interval (a mover taking an
 object, a skill ending) happens at its exact time; at equal times mover events come first, so a

@@ -1,6 +1,6 @@
 """Zenoh key expressions for activeobs topics, laid out like ROS 2 names.
 
-    activeobs/<site>/<robot>/<topic>          messages and requests, e.g. .../task/fetch/command
+    activeobs/<site>/<robot>/<topic>          messages and requests, e.g. .../task/pick/command
     activeobs/<site>/<robot>/alive/<agent>    liveliness tokens (a separate zenoh namespace)
 
 The agent is part of most topic names already (`task/<behavior>/command`); who sent a message is
@@ -21,7 +21,7 @@ _ALIVE = "alive"
 
 # Site and robot names: as scenario names (a letter, then letters, digits or '_').
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-# Agent names also allow '.' and '-' ("task_exec.fetch").
+# Agent names also allow '.' and '-' ("task_exec.pick").
 _AGENT = re.compile(r"^[A-Za-z][A-Za-z0-9_.\-]*$")
 # One topic chunk: not empty, no zenoh wildcard or selector characters, not a verbatim '@' chunk.
 _CHUNK = re.compile(r"^[^/*$?#@][^/*$?#]*$")
@@ -94,7 +94,7 @@ class KeySpace:
         return f"{ROOT}/{self.site}/{self.robot}"
 
     def topic_key(self, topic: str) -> str:
-        """`task/fetch/command` -> `activeobs/<site>/<robot>/task/fetch/command`."""
+        """`task/pick/command` -> `activeobs/<site>/<robot>/task/pick/command`."""
         return f"{self.prefix}/{check_topic(topic)}"
 
     def pattern_key(self, pattern: str) -> str:

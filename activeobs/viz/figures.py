@@ -248,7 +248,8 @@ def direction_arrows(
     deltas = np.diff(xy, axis=0)
     lengths = np.hypot(deltas[:, 0], deltas[:, 1])
     cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
-    targets = np.arange(spacing_m / 2.0, cumulative[-1], spacing_m)
+    # Strictly inside the path: summed segment lengths may overshoot its end by a rounding.
+    targets = np.arange(spacing_m / 2.0, cumulative[-1] - 1e-9, spacing_m)
     # side="right" skips zero-length segments (the robot turning on the spot).
     index = np.clip(np.searchsorted(cumulative, targets, side="right") - 1, 0, len(lengths) - 1)
     triangles: list[npt.NDArray[np.float64]] = []

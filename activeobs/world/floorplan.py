@@ -34,8 +34,8 @@ _NORMALS: Mapping[Side, XY] = MappingProxyType(
 
 @dataclass(frozen=True)
 class Place:
-    """A place objects lie on (a shelf, a table, a rack, a bed), with where to stand and where
-    to look.
+    """A place objects lie on (along its face or on its top), with where to stand and where to
+    look.
 
     `face_segment` runs along the accessible side in increasing x (north/south faces) or
     increasing y (east/west faces); `marker_slots` follow the same order. Objects lie along the

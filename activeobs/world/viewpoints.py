@@ -1,8 +1,9 @@
 """Poses from which the camera covers a whole place, for verify and search observations.
 
-Candidates lie on a polar grid around the place's look-at point (in front of a shelf's face within
-the maximum viewing angle; all around a table). A candidate is kept if the robot can stand there,
-can reach it from the start pose, and sees every marker slot while facing the look-at point.
+Candidates lie on a polar grid around the place's look-at point (in front of a face surface
+within the maximum viewing angle; all around a top surface). A candidate is kept if the robot
+can stand there, can reach it from the start pose, and sees every marker slot while facing the
+look-at point.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ from activeobs.world.visibility import CameraModel
 
 MAX_VIEWPOINTS = 20
 _RADII = 10
-_SHELF_BEARINGS = 9
-_TABLE_BEARINGS = 16
+_FACE_BEARINGS = 9
+_TOP_BEARINGS = 16
 _MIN_RADIUS_M = 0.3
 
 
@@ -29,12 +30,12 @@ def _candidates(place: Place, camera: CameraModel) -> Iterator[Pose2D]:
     cx, cy = place.look_at_xy
     normal_rad = math.atan2(place.normal_xy[1], place.normal_xy[0])
     if place.surface is Surface.TOP:
-        offsets = np.linspace(-math.pi, math.pi, _TABLE_BEARINGS, endpoint=False)
+        offsets = np.linspace(-math.pi, math.pi, _TOP_BEARINGS, endpoint=False)
     else:
         # Stay a little inside the viewing-angle limit: the corner slots see the robot at a
         # wider angle than the face centre does.
         limit_rad = math.radians(camera.max_view_angle_deg) * 0.9
-        offsets = np.linspace(-limit_rad, limit_rad, _SHELF_BEARINGS)
+        offsets = np.linspace(-limit_rad, limit_rad, _FACE_BEARINGS)
     for radius_m in np.linspace(_MIN_RADIUS_M, camera.range_m, _RADII):
         for offset_rad in offsets:
             bearing = normal_rad + float(offset_rad)

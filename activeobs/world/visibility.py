@@ -15,8 +15,8 @@ from activeobs.world.pose import Pose2D, wrap_angle
 
 _ANGLE_TOL_RAD = 1e-9
 _RANGE_TOL_M = 1e-9
-# The line of sight to a shelf marker ends this far in front of the face, so that the marker
-# itself lying on the shelf's boundary does not count as crossing the shelf.
+# The line of sight to a marker on a face ends this far in front of the face, so that the marker
+# itself lying on the place's boundary does not count as crossing the place.
 _FACE_OFFSET_M = 1e-6
 
 
@@ -49,10 +49,10 @@ class CameraModel:
     def sees_point(self, pose: Pose2D, point_xy: XY, place: Place, floorplan: FloorPlan) -> bool:
         """Whether a marker at `point_xy` on `place` is visible from `pose`.
 
-        A table's markers lie on its top, visible from any side at camera height: for tables the
-        viewing-angle check is skipped and the table itself does not hide them. A shelf's markers
-        are on its face: they must be seen from in front, within `max_view_angle_deg` of the face
-        normal, and the line of sight must not pass through the shelf.
+        Markers on a top surface are visible from any side at camera height: for them the
+        viewing-angle check is skipped and the place itself does not hide them. Markers on a face
+        must be seen from in front, within `max_view_angle_deg` of the face normal, and the line
+        of sight must not pass through the place.
         """
         dx, dy = pose.x_m - point_xy[0], pose.y_m - point_xy[1]
         distance_m = math.hypot(dx, dy)
@@ -65,7 +65,7 @@ class CameraModel:
         nx_, ny_ = place.normal_xy
         if (dx * nx_ + dy * ny_) / distance_m < self._cos_max_view - _ANGLE_TOL_RAD:
             return False
-        # The shelf's own interior is checked too (with the end just in front of its face).
+        # The place's own interior is checked too (with the end just in front of its face).
         end_xy = (point_xy[0] + nx_ * _FACE_OFFSET_M, point_xy[1] + ny_ * _FACE_OFFSET_M)
         return floorplan.view_blocker_between(pose.xy(), end_xy) is None
 

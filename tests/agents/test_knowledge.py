@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.agents.knowledge_view import KnowledgeView
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.robot.skills import MarkerSighting, ScanReport
@@ -17,6 +17,7 @@ from activeobs.runtime import topics
 from activeobs.runtime.messages import KnowledgeDelta, KnowledgeUpdate, StaleFact
 from activeobs.world.pose import Pose2D
 from tests.agents.conftest import Harness, library, locators_of, make_harness, ward
+from tests.conftest import on
 
 HALF_LIFE_S = 100.0
 THRESHOLD = 0.6

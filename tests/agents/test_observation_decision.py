@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from activeobs.agents.observation_decision import ObservationDecisionAgent
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.domains.library.synthetic import synthetic_library
 from activeobs.domains.registry import make_domain
 from activeobs.knowledge.decay import ExponentialDecay
@@ -35,6 +35,7 @@ from tests.agents.conftest import (
     make_harness,
     ward,
 )
+from tests.conftest import on
 
 THRESHOLD = 0.6
 # The library scenario's search order comes first; then every other place a book can lie on.

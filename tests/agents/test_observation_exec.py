@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from activeobs.agents.observation_exec import ObservationExecAgent
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.robot.skills import (
     MarkerSighting,
@@ -54,6 +54,7 @@ from tests.agents.conftest import (
     make_harness,
     ward,
 )
+from tests.conftest import on
 
 SEARCH, VERIFY = ObservationKind.SEARCH, ObservationKind.VERIFY
 RESULT = ObservationResult

@@ -4,7 +4,6 @@ from collections.abc import Callable
 
 from activeobs.agents.scheduler import SchedulerAgent
 from activeobs.domain.behaviors import ObservationKind, TaskStep
-from activeobs.domain.facts import on
 from activeobs.robot.skills import NavigateGoal, SkillFeedback
 from activeobs.runtime import topics
 from activeobs.runtime.messages import (
@@ -20,6 +19,7 @@ from activeobs.runtime.messages import (
 )
 from activeobs.world.pose import Pose2D
 from tests.agents.conftest import FlatMap, Harness, library
+from tests.conftest import on
 
 PLACES = {"shelf_a": Pose2D(10.0, 0.0), "table_b": Pose2D(20.0, 0.0)}
 GOTO = TaskStep(

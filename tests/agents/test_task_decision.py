@@ -13,7 +13,7 @@ import pytest
 
 from activeobs.agents.task_decision import TaskDecisionAgent
 from activeobs.domain.behaviors import ObservationKind, TaskStep
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.domain.interface import PlanningState, PlanOutcome, Travel
 from activeobs.domains.library.domain import LibraryDomain
 from activeobs.domains.library.synthetic import straight_line_travel
@@ -39,6 +39,7 @@ from activeobs.schemes.base import ObservationScheme
 from activeobs.schemes.baselines import ReactiveScheme
 from activeobs.world.pose import Pose2D
 from tests.agents.conftest import Harness, change, delta, library, locators_of, make_harness, ward
+from tests.conftest import on
 
 TASKS = (on("book_1", "table_4"), on("book_2", "table_2"), on("book_3", "table_3"))
 KNOWN = (

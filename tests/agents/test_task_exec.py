@@ -6,7 +6,7 @@ import pytest
 
 from activeobs.agents.task_exec import TaskExecAgent
 from activeobs.domain.behaviors import TaskStep
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.domains.pddl import PddlDomain
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.robot.skills import (
@@ -34,6 +34,7 @@ from activeobs.schemes.base import ObservationScheme
 from activeobs.schemes.baselines import AccompanyingScheme, ReactiveScheme
 from activeobs.world.pose import Pose2D
 from tests.agents.conftest import Harness, change, delta, library, locators_of, make_harness, ward
+from tests.conftest import on
 
 THRESHOLD = 0.6
 BOOK_AT = on("book_2", "shelf_2")

@@ -125,12 +125,10 @@ def test_a_relative_domain_never_means_the_working_directory(
 
 
 def one_problem(result: subprocess.CompletedProcess[str]) -> str:
-    """The one problem line of a user error: exit code 2, no traceback."""
+    """The one line of a user error: exit code 2, no traceback."""
     assert result.returncode == 2, result.stdout + result.stderr
     assert "Traceback" not in result.stderr
-    lines = result.stderr.splitlines()
-    assert lines[0].endswith("scenario.yaml: 1 problem(s)"), result.stderr
-    (problem,) = [line for line in lines[1:] if line.strip()]
+    (problem,) = result.stderr.splitlines()
     return problem
 
 
@@ -138,9 +136,12 @@ def test_a_typo_in_behaviors_yaml_names_the_file_and_field(tmp_path: Path) -> No
     folder = copy_template(tmp_path / "typo")
     edit(folder / "behaviors.yaml", "    duration_s: 12.0 ", "    duration: 12.0 ")
     problem = one_problem(run_cli("run", str(folder / "scenario.yaml"), cwd=tmp_path))
-    assert problem == (
-        f"  - {folder / 'scenario.yaml'}:9: domain: {folder.resolve() / 'behaviors.yaml'}: "
-        "1 problem(s)   - task_behaviors.pick_up.duration: Extra inputs are not permitted"
+    behaviors = folder.resolve() / "behaviors.yaml"
+    line = _line_of(behaviors, "duration: 12.0")
+    assert problem.startswith(f"{folder / 'scenario.yaml'}:9: domain: {behaviors}:{line}:")
+    assert problem.endswith(
+        ": task_behaviors.pick_up.duration: unknown key 'duration' (expected one of: skill, "
+        "target, args, travel, duration_s, limit_s, cost); did you mean 'duration_s'?"
     )
 
 
@@ -148,8 +149,44 @@ def test_a_duration_of_a_behavior_the_domain_lacks(tmp_path: Path) -> None:
     folder = copy_template(tmp_path / "durations")
     edit(folder / "scenario.yaml", "durations_s: {pick_up: 12.0", "durations_s: {pickup: 12.0")
     problem = one_problem(run_cli("run", "durations/scenario.yaml", cwd=tmp_path))
-    assert problem.startswith("  - durations/scenario.yaml:")
+    assert problem.startswith("durations/scenario.yaml:")
     assert problem.endswith(
         ": durations_s.pickup: unknown behavior of the tidy-home domain 'pickup' (expected one "
         "of: go, pick_up, put_away, search, verify); did you mean 'pick_up'?"
     )
+
+
+def _line_of(path: Path, text: str) -> int:
+    return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if text in line)
+
+
+def test_a_task_behavior_cannot_scan(tmp_path: Path) -> None:
+    # scan is the observations' skill: a task behavior that scans has no skill goal.
+    folder = copy_template(tmp_path / "scans")
+    behaviors = folder.resolve() / "behaviors.yaml"
+    line = _line_of(behaviors, "skill: pick")
+    edit(folder / "behaviors.yaml", "skill: pick", "skill: scan")
+    problem = one_problem(run_cli("validate", str(folder / "scenario.yaml"), cwd=tmp_path))
+    assert problem.endswith(
+        f"domain: {behaviors}:{line}: task_behaviors.pick_up.skill: unknown skill 'scan'; "
+        "known: navigate, pick, place"
+    )
+
+
+def test_a_plugin_that_fails_to_import_is_one_line_at_validate(tmp_path: Path) -> None:
+    folder = copy_template(tmp_path / "plugin")
+    plugin = folder.resolve() / "tidy.py"
+    plugin.write_text(plugin.read_text() + "import nonexistent_module_xyz\n")
+    line = len(plugin.read_text().splitlines())
+    problem = one_problem(run_cli("validate", str(folder / "scenario.yaml"), cwd=tmp_path))
+    assert problem.endswith(
+        f"plugin: {plugin}:{line} fails to load: ModuleNotFoundError: "
+        "No module named 'nonexistent_module_xyz'"
+    )
+
+
+def test_a_plugin_class_the_file_lacks_is_named(tmp_path: Path) -> None:
+    folder = copy_template(tmp_path / "plugin_class")
+    edit(folder / "behaviors.yaml", "tidy.py:TidyHome", "tidy.py:Tidy")
+    problem = one_problem(run_cli("validate", str(folder / "scenario.yaml"), cwd=tmp_path))
+    assert problem.endswith(f"plugin: {folder.resolve() / 'tidy.py'} has no Tidy")

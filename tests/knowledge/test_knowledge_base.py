@@ -10,9 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.knowledge.base import ChangeKind, KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay, NoDecay
+from tests.conftest import on
 
 HALF_LIFE_S = 100.0
 # No predicate is functional unless the caller says so: an object is on one place at a time.

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from activeobs.domain.facts import Fact, on
+from activeobs.domain.facts import Fact
 from activeobs.experiments.run import RunContext, initial_knowledge
 from activeobs.knowledge import KnowledgeBase, Source
 from activeobs.scenario import Scenario
 from activeobs.scenario.schema import PriorFact
 from activeobs.schemes import get_scheme
+from tests.conftest import on
 
 
 def knowledge_of(

@@ -3,7 +3,6 @@ from __future__ import annotations
 import pytest
 
 from activeobs.core.clock import VirtualClock
-from activeobs.domain.facts import on
 from activeobs.runtime.bus import DeliveryError, InProcessBus, LivelockError, topic_matches
 from activeobs.runtime.messages import (
     Envelope,
@@ -13,6 +12,7 @@ from activeobs.runtime.messages import (
     decode,
     encode,
 )
+from tests.conftest import on
 
 
 def test_topic_patterns() -> None:

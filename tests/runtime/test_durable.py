@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 
 from activeobs.agents.knowledge import KnowledgeAgent
+from activeobs.distributed.durable import DurableKnowledgeHost
 from activeobs.experiments.run import RunContext, run_scenario
 from activeobs.knowledge.base import KnowledgeBase
 from activeobs.knowledge.decay import DecayModel
 from activeobs.knowledge.store import KnowledgeStore
 from activeobs.runtime.agent import Agent
-from activeobs.runtime.durable import DurableKnowledgeHost
 from activeobs.runtime.remote import AgentHost, RemoteAgent
 from activeobs.scenario.schema import Scenario
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import pytest
 
 from activeobs.core.clock import VirtualClock
-from activeobs.domain.facts import on
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import DeliveryError, InProcessBus
 from activeobs.runtime.messages import RunFinished, StaleFact
 from activeobs.runtime.outcome import Outcome
 from activeobs.runtime.runner import RunOutcome, Runtime, StuckRuntimeError
+from tests.conftest import on
 
 
 class World:

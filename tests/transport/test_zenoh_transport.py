@@ -13,7 +13,6 @@ pytest.importorskip("zenoh")
 
 import zenoh
 
-from activeobs.domain.facts import on
 from activeobs.runtime import topics
 from activeobs.runtime.messages import Envelope, ScheduleRelease, StaleFact, encode
 from activeobs.transport.config import TransportConfig
@@ -29,6 +28,7 @@ from activeobs.transport.errors import (
 )
 from activeobs.transport.inbox import InboxQueue
 from activeobs.transport.zenoh_transport import ZenohTransport
+from tests.conftest import on
 from tests.transport.conftest import (
     CONNECT_TIMEOUT_S,
     ROBOT,
