@@ -76,8 +76,7 @@ def bench_planner(scenario: Scenario, queries: int) -> None:
     planner = PathPlanner(floorplan, scenario.robot.radius_m, cache_size=2 * queries)
     build_ms = (time.perf_counter() - t0) * 1e3
     print(
-        f"planner build: {build_ms:.1f} ms ({planner.graph.number_of_nodes()} nodes, "
-        f"{planner.graph.number_of_edges()} edges)"
+        f"planner build: {build_ms:.1f} ms ({planner.node_count} nodes, {len(planner.edges)} edges)"
     )
     t0 = time.perf_counter()
     Viewpoints(floorplan, CameraModel.from_scenario(scenario.camera), planner)
@@ -104,6 +103,7 @@ def bench_planner(scenario: Scenario, queries: int) -> None:
         return out
 
     planner.cache_clear()
+    planner.forget_searches()  # per-goal searches too: every pair is new to the planner
     for label, samples in (("cold", timed()), ("cached", timed())):
         p99 = float(np.percentile(samples, 99))
         print(

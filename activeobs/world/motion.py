@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
 
 from activeobs.scenario.schema import Robot
 from activeobs.world.floorplan import FloorPlan
@@ -126,3 +130,16 @@ class NavigationEstimator:
     def between_places_s(self, from_place: str, to_place: str) -> float:
         """Seconds from one place's access pose to another's."""
         return self.to_place_s(self.floorplan.place(from_place).access_pose, to_place)
+
+    def travel_table_s(
+        self, starts: Sequence[Pose2D], goals: Sequence[Pose2D]
+    ) -> NDArray[np.float64]:
+        """`estimate_s` for every start (rows) and goal (columns), inf where there is no path:
+        one batched planner call (`PathPlanner.path_table`) instead of one `plan` per pair."""
+        paths = self.planner.path_table([s.xy() for s in starts], [g.xy() for g in goals])
+        table = np.full((len(starts), len(goals)), math.inf)
+        for i, row in enumerate(paths):
+            for j, path in enumerate(row):
+                if path is not None:
+                    table[i, j] = self.motion.travel_time_s(starts[i], path, goals[j].yaw_rad)
+        return table

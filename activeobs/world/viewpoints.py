@@ -2,7 +2,8 @@
 
 Candidates lie on a polar grid around the place's look-at point (in front of a shelf's face within
 the maximum viewing angle; all around a table). A candidate is kept if the robot can stand there,
-can reach it from the start pose, and sees every marker slot while facing the look-at point.
+can reach it from the start pose, and sees every marker slot while facing the look-at point. Both
+tests run on all candidates of a place at once.
 """
 
 from __future__ import annotations
@@ -64,11 +65,17 @@ def coverage_viewpoints(
     Sorted by distance to the look-at point, then x, then y. When more than `max_count` qualify,
     an evenly spread subset of that order is kept, so near and far options both remain.
     """
-    start_xy = floorplan.start_pose.xy()
-    found: list[Pose2D] = []
-    for pose in _candidates(place, camera):
-        if planner.reachable(start_xy, pose.xy()) and camera.covers(pose, place, floorplan):
-            found.append(pose)
+    start_region = planner.region_of(floorplan.start_pose.xy())
+    if start_region is None:
+        return ()
+    candidates = list(_candidates(place, camera))
+    # Reachable from the start (one free region), then covering: both vectorised.
+    regions = planner.regions_of([p.xy() for p in candidates])
+    reachable = [
+        p for p, region in zip(candidates, regions.tolist(), strict=True) if region == start_region
+    ]
+    covering = camera.covers_many(reachable, place, floorplan)
+    found = [p for p, ok in zip(reachable, covering.tolist(), strict=True) if ok]
     found.sort(key=lambda p: _sort_key(p, place))
     if len(found) > max_count:
         keep = np.unique(np.linspace(0, len(found) - 1, max_count).round().astype(int))

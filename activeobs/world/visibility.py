@@ -8,6 +8,12 @@ hidden behind a view-blocking obstacle.
 from __future__ import annotations
 
 import math
+import weakref
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
 
 from activeobs.scenario.schema import Camera, FurnitureKind
 from activeobs.world.floorplan import XY, FloorPlan, Place
@@ -18,6 +24,49 @@ _RANGE_TOL_M = 1e-9
 # The line of sight to a shelf marker ends this far in front of the face, so that the marker
 # itself lying on the shelf's boundary does not count as crossing the shelf.
 _FACE_OFFSET_M = 1e-6
+# Batched checks whose value lies this close to a threshold are redone one by one, with the
+# scalar arithmetic of `sees_point`: the batch then decides exactly as it would.
+_GUARD = 1e-12
+
+
+class _SightLines:
+    """The view-blocking obstacles of a floor plan in an STRtree, for many sight lines at once:
+    the same test as `FloorPlan.view_blocker_between`."""
+
+    def __init__(self, floorplan: FloorPlan) -> None:
+        blockers = [o for o in floorplan.obstacles if o.blocks_view]
+        self._names = np.array([o.name for o in blockers], dtype=object)
+        self._polygons = np.array([o.polygon for o in blockers], dtype=object)
+        self._tree = shapely.STRtree(list(self._polygons))
+
+    def clear(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], exclude: str | None
+    ) -> NDArray[np.bool_]:
+        """Whether each segment a[i]-b[i] crosses no view blocker's interior (but `exclude`)."""
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        line, blocker = self._tree.query(lines)
+        if exclude is not None:
+            keep = self._names[blocker] != exclude
+            line, blocker = line[keep], blocker[keep]
+        crosses = np.asarray(
+            shapely.relate_pattern(lines[line], self._polygons[blocker], "T********"), dtype=bool
+        )
+        blocked = np.zeros(len(a), dtype=bool)
+        blocked[line[crosses]] = True
+        result: NDArray[np.bool_] = ~blocked
+        return result
+
+
+_SIGHT_LINES: weakref.WeakKeyDictionary[FloorPlan, _SightLines] = weakref.WeakKeyDictionary()
+
+
+def _sight_lines(floorplan: FloorPlan) -> _SightLines:
+    index = _SIGHT_LINES.get(floorplan)
+    if index is None:
+        index = _SIGHT_LINES[floorplan] = _SightLines(floorplan)
+    return index
 
 
 class CameraModel:
@@ -75,3 +124,51 @@ class CameraModel:
     def covers(self, pose: Pose2D, place: Place, floorplan: FloorPlan) -> bool:
         """Every marker slot of `place` is seen from `pose`."""
         return all(self.sees_point(pose, xy, place, floorplan) for xy in place.marker_slots)
+
+    def covers_many(
+        self, poses: Sequence[Pose2D], place: Place, floorplan: FloorPlan
+    ) -> NDArray[np.bool_]:
+        """`covers` for each of `poses`, vectorised, with the same results."""
+        covered = np.zeros(len(poses), dtype=bool)
+        if not poses:
+            return covered
+        pose_xy = np.array([(p.x_m, p.y_m) for p in poses], dtype=np.float64)
+        yaw = np.array([p.yaw_rad for p in poses], dtype=np.float64)
+        slots = np.array(place.marker_slots, dtype=np.float64)
+        dx = pose_xy[:, None, 0] - slots[None, :, 0]
+        dy = pose_xy[:, None, 1] - slots[None, :, 1]
+        distance_m = np.hypot(dx, dy)
+        limit_m = self.range_m + _RANGE_TOL_M
+        ok = (distance_m <= limit_m) & (distance_m != 0.0)
+        unsure = np.abs(distance_m - limit_m) < _GUARD
+        if self.fov_deg < 360.0:
+            bearing = np.arctan2(-dy, -dx)
+            off = np.abs((bearing - yaw[:, None] + math.pi) % (2.0 * math.pi) - math.pi)
+            limit_rad = self._half_fov_rad + _ANGLE_TOL_RAD
+            ok &= off <= limit_rad
+            unsure |= np.abs(off - limit_rad) < _GUARD
+        ends = slots
+        exclude: str | None = place.name
+        if place.kind is not FurnitureKind.TABLE:
+            nx_, ny_ = place.normal_xy
+            cosine = (dx * nx_ + dy * ny_) / np.where(distance_m > 0.0, distance_m, 1.0)
+            limit = self._cos_max_view - _ANGLE_TOL_RAD
+            ok &= cosine >= limit
+            unsure |= np.abs(cosine - limit) < _GUARD
+            ends = np.stack(
+                [slots[:, 0] + nx_ * _FACE_OFFSET_M, slots[:, 1] + ny_ * _FACE_OFFSET_M], 1
+            )
+            exclude = None
+        # Near a threshold, decide that (pose, slot) as `sees_point` does.
+        for i, j in zip(*np.nonzero(unsure), strict=True):
+            ok[i, j] = self.sees_point(poses[int(i)], place.marker_slots[int(j)], place, floorplan)
+        rows = np.flatnonzero(ok.all(axis=1))
+        if len(rows) == 0:
+            return covered
+        # Sight lines for the slots not yet decided in full (an unsure one was).
+        row_of, slot_of = np.nonzero(~unsure[rows])
+        clear = _sight_lines(floorplan).clear(pose_xy[rows][row_of], ends[slot_of], exclude)
+        blocked_rows = np.zeros(len(rows), dtype=bool)
+        blocked_rows[row_of[~clear]] = True
+        covered[rows[~blocked_rows]] = True
+        return covered

@@ -90,3 +90,24 @@ def test_estimator_costs_a_detour(
     assert estimator.between_places_s("shelf_1", "shelf_1") == 0.0
     with pytest.raises(NoPathError):
         estimator.estimate_s(here, Pose2D(2.8, 4.8))
+
+
+def test_travel_table_equals_one_estimate_per_pair(
+    library_scenario: Scenario, library_plan: FloorPlan, library_planner: PathPlanner
+) -> None:
+    estimator = NavigationEstimator(
+        library_plan, library_planner, MotionModel.from_scenario(library_scenario.robot)
+    )
+    poses = [p.access_pose for p in library_plan.places.values()]
+    starts = [library_plan.start_pose, *poses]
+    goals = [*poses, Pose2D(2.8, 4.8)]  # the last one is inside table_2
+    table = estimator.travel_table_s(starts, goals)
+    assert table.shape == (len(starts), len(goals))
+    for i, start in enumerate(starts):
+        for j, goal in enumerate(goals):
+            try:
+                expected = estimator.estimate_s(start, goal)
+            except NoPathError:
+                expected = math.inf
+            assert table[i, j] == expected
+    assert math.isinf(table[0, -1]) and math.isfinite(table[0, 0])

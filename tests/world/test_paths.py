@@ -151,10 +151,115 @@ def test_path_through_drops_repeated_points() -> None:
 def test_graph_nodes_lie_just_outside_the_inflated_obstacles(
     library_planner: PathPlanner,
 ) -> None:
-    assert library_planner.graph.number_of_nodes() > 0
-    for index in library_planner.graph.nodes:
+    assert library_planner.node_count > 0
+    for index in range(library_planner.node_count):
         xy = library_planner.node_xy(index)
         point = shapely.Point(xy)
         for _, inflated in library_planner.inflated_obstacles:
             assert not inflated.contains(point)
         assert library_planner.free_space.contains(point)
+
+
+# -- batched queries, caches and determinism ----------------------------------------------------
+
+points = st.tuples(st.floats(0.0, 16.0), st.floats(0.0, 10.0))
+
+
+def _plan_or_none(planner: PathPlanner, start: XY, goal: XY) -> Path | None:
+    try:
+        return planner.plan(start, goal)
+    except NoPathError:
+        return None
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    starts=st.lists(points, min_size=1, max_size=6), goals=st.lists(points, min_size=1, max_size=6)
+)
+def test_batched_tables_equal_single_plans(
+    library_plan: FloorPlan, starts: list[XY], goals: list[XY]
+) -> None:
+    # A fresh planner per example: the table must not depend on what plan() cached before.
+    planner = PathPlanner(library_plan, RADIUS_M)
+    paths = planner.path_table(starts, goals)
+    lengths = planner.length_table(starts, goals)
+    assert lengths.shape == (len(starts), len(goals))
+    for i, start in enumerate(starts):
+        assert planner.lengths_from(start, goals).tolist() == lengths[i].tolist()
+        for j, goal in enumerate(goals):
+            single = _plan_or_none(PathPlanner(library_plan, RADIUS_M), start, goal)
+            assert paths[i][j] == single
+            assert lengths[i, j] == (math.inf if single is None else single.length_m)
+
+
+def test_a_path_does_not_depend_on_what_was_cached(library_plan: FloorPlan) -> None:
+    rng = np.random.default_rng(3)
+    probe = PathPlanner(library_plan, RADIUS_M)
+    pairs: list[tuple[XY, XY]] = []
+    while len(pairs) < 60:
+        a = (float(rng.uniform(0, 16)), float(rng.uniform(0, 10)))
+        b = (float(rng.uniform(0, 16)), float(rng.uniform(0, 10)))
+        if probe.is_free(a) and probe.is_free(b):
+            pairs.append((a, b))
+    first = PathPlanner(library_plan, RADIUS_M)
+    expected = [_plan_or_none(first, a, b) for a, b in pairs]
+    second = PathPlanner(library_plan, RADIUS_M)
+    assert second.edges.tolist() == first.edges.tolist()
+    # Warm the caches in another order, and through the batched call, then plan again.
+    second.path_table([b for _, b in pairs], [a for a, _ in pairs][::-1])
+    again = [_plan_or_none(second, a, b) for a, b in reversed(pairs)][::-1]
+    assert again == expected
+    second.cache_clear()
+    second.forget_searches()
+    assert second.tree_cache_info().currsize == 0
+    assert [_plan_or_none(second, a, b) for a, b in pairs] == expected
+
+
+def test_one_search_per_goal_serves_every_start(library_planner: PathPlanner) -> None:
+    planner = library_planner
+    planner.cache_clear()
+    planner.forget_searches()
+    goal = (3.6, 8.1)
+    for start in ((8.0, 0.8), (14.0, 1.0), (15.0, 9.0), (12.0, 2.0)):
+        planner.plan(start, goal)
+    info = planner.tree_cache_info()
+    assert info.currsize == 1
+    assert info.misses == 1
+
+
+def test_regions_of_many_points_match_one_by_one(library_planner: PathPlanner) -> None:
+    rng = np.random.default_rng(9)
+    xy = rng.uniform((0.0, 0.0), (16.0, 10.0), size=(300, 2))
+    regions = library_planner.regions_of(xy)
+    for (x, y), region in zip(xy.tolist(), regions.tolist(), strict=True):
+        one = library_planner.region_of((x, y))
+        assert region == (-1 if one is None else one)
+    assert (regions >= 0).any() and (regions < 0).any()
+
+
+def test_paths_in_a_generated_building_avoid_obstacles() -> None:
+    from activeobs.world.generated import grid_building
+
+    scenario = grid_building(60, seed=2)
+    plan = FloorPlan.from_scenario(scenario)
+    planner = PathPlanner(plan, scenario.robot.radius_m)
+    start = plan.start_pose.xy()
+    goals = [p.access_pose.xy() for p in plan.places.values()]
+    lengths = planner.lengths_from(start, goals)
+    assert np.isfinite(lengths).all()  # every access pose is reachable from the start
+    for goal, length_m in zip(goals[::7], lengths[::7].tolist(), strict=True):
+        path = planner.plan(start, goal)
+        assert path.length_m == length_m >= math.dist(start, goal) - 1e-9
+        assert_collision_free(plan, path.waypoints, scenario.robot.radius_m)
+
+
+def test_tables_equal_plans_from_and_to_graph_nodes(library_plan: FloorPlan) -> None:
+    # A robot stopped exactly on a corner: the first or last leg has length zero.
+    planner = PathPlanner(library_plan, RADIUS_M)
+    nodes = [planner.node_xy(i) for i in range(0, planner.node_count, 3)]
+    places = [p.access_pose.xy() for p in library_plan.places.values()]
+    lengths = planner.length_table(nodes + places, places + nodes)
+    for i, start in enumerate(nodes + places):
+        for j, goal in enumerate(places + nodes):
+            single = _plan_or_none(PathPlanner(library_plan, RADIUS_M), start, goal)
+            assert lengths[i, j] == (math.inf if single is None else single.length_m)

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -130,3 +131,31 @@ def test_camera_rejects_bad_parameters() -> None:
         CameraModel(0.0, 3.0, 60.0)
     with pytest.raises(ValueError, match="max_view_angle_deg"):
         CameraModel(60.0, 3.0, 95.0)
+
+
+@pytest.mark.parametrize(
+    "camera",
+    [
+        CameraModel(fov_deg=60.0, range_m=3.0, max_view_angle_deg=60.0),
+        CameraModel(fov_deg=120.0, range_m=2.0, max_view_angle_deg=45.0),
+        CameraModel(fov_deg=360.0, range_m=4.0, max_view_angle_deg=85.0),
+    ],
+)
+def test_batched_coverage_equals_one_by_one(library_plan: FloorPlan, camera: CameraModel) -> None:
+    rng = np.random.default_rng(17)
+    for place in library_plan.places.values():
+        cx, cy = place.look_at_xy
+        poses = [
+            Pose2D(float(x), float(y), float(yaw))
+            for x, y, yaw in zip(
+                rng.uniform(cx - 4.0, cx + 4.0, 150),
+                rng.uniform(cy - 4.0, cy + 4.0, 150),
+                rng.uniform(-math.pi, math.pi, 150),
+                strict=True,
+            )
+        ]
+        # Facing the place, as viewpoints do, so that some poses do cover it.
+        poses += [Pose2D(p.x_m, p.y_m, heading(p.xy(), place.look_at_xy)) for p in poses]
+        batched = camera.covers_many(poses, place, library_plan).tolist()
+        assert batched == [camera.covers(p, place, library_plan) for p in poses]
+        assert any(batched)
