@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import pytest
@@ -10,12 +11,19 @@ from unified_planning.model import Problem
 from activeobs.domains.definition import DomainDefinition
 from activeobs.domains.library import LibraryDomain, PlanningState, library_domain_dir
 from activeobs.domains.library.synthetic import straight_line_travel, synthetic_library
-from activeobs.scenario import Scenario
+from activeobs.scenario import Scenario, default_scenario_path, load_scenario
 
 
 @pytest.fixture(scope="session")
 def definition() -> DomainDefinition:
     return DomainDefinition.load(library_domain_dir())
+
+
+def default_library_problem() -> Problem:
+    """The default scenario's three deliveries from its prior knowledge (also for scripts)."""
+    scenario = load_scenario(default_scenario_path())
+    domain = LibraryDomain.from_scenario(scenario)
+    return domain.build_problem(domain.initial_state(), straight_line_travel(scenario))
 
 
 @pytest.fixture(scope="session")
@@ -42,12 +50,12 @@ def synthetic_problem(definition: DomainDefinition) -> SyntheticProblem:
 
 @pytest.fixture(scope="session")
 def unsolvable_problem(library_scenario: Scenario, definition: DomainDefinition) -> Problem:
-    """book_1 believed on a table that is not its goal: the domain only fetches from shelves."""
+    """book_1 to deliver with no path anywhere: every trip's travel time is infinite."""
     domain = LibraryDomain(definition, library_scenario)
     state = PlanningState(
         robot_at="here",
         holding=None,
-        book_places={"book_1": "table_1"},
+        book_places={"book_1": "shelf_1"},
         goals={"book_1": "table_4"},
     )
-    return domain.build_problem(state, straight_line_travel(library_scenario))
+    return domain.build_problem(state, lambda origin, destination: math.inf)

@@ -2,15 +2,25 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import pytest
-from unified_planning.model import Problem
+from unified_planning.engines.sequential_simulator import UPSequentialSimulator
+from unified_planning.io import PDDLWriter
+from unified_planning.model import Fluent, Object, Problem
+from unified_planning.plans import ActionInstance
+from unified_planning.shortcuts import UserType
 
 from activeobs.planning import (
     FAST_DOWNWARD_CONFIGS,
     FastDownwardPlanner,
+    PlannedAction,
     PlanStatus,
     PyperplanPlanner,
     TaskPlanner,
@@ -20,24 +30,31 @@ from activeobs.planning import (
     planner_names,
     without_action_costs,
 )
-from activeobs.planning.process import ProcessOutcome, run_until
+from activeobs.planning.engines import ProblemWriter
+from activeobs.planning.process import ChildProcess, ProcessOutcome, WarmModuleRunner, run_until
 
 needs_pyperplan = pytest.mark.skipif(
     "pyperplan" not in available_planners(), reason="pyperplan is not installed"
 )
 
 
-def _processes_named(name: str) -> set[int]:
-    """Pids of every process (zombies too) whose command name is `name`."""
-    found = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if (entry / "comm").read_text().strip() == name:
-                    found.add(int(entry.name))
-            except OSError:
-                continue  # it ended while we looked
-    return found
+def _exists(pid: int) -> bool:
+    """True while /proc has an entry for `pid`, zombies included."""
+    return Path(f"/proc/{pid}").exists()
+
+
+def _plan_reaches_the_goals(problem: Problem, actions: Sequence[PlannedAction]) -> bool:
+    """Replays the plan with unified_planning's simulator: every step applicable, goals hold."""
+    objects = {o.name: o for o in problem.all_objects}
+    with UPSequentialSimulator(problem, error_on_failed_checks=False) as simulator:
+        state = simulator.get_initial_state()
+        for action in actions:
+            step = ActionInstance(problem.action(action.name), [objects[a] for a in action.args])
+            next_state = simulator.apply(state, step)
+            if next_state is None:
+                return False
+            state = next_state
+        return bool(simulator.is_goal(state))
 
 
 # -- registry ----------------------------------------------------------------------------------
@@ -48,7 +65,8 @@ def test_make_planner_knows_its_engines() -> None:
     planner = make_planner("fast-downward")
     assert isinstance(planner, FastDownwardPlanner)
     assert planner.name == "fast-downward"
-    assert planner.config == "anytime"
+    assert planner.config == "unit-first"
+    assert planner.warm
 
 
 def test_make_planner_lists_the_known_names_for_an_unknown_one() -> None:
@@ -57,10 +75,12 @@ def test_make_planner_lists_the_known_names_for_an_unknown_one() -> None:
 
 
 def test_unknown_fast_downward_config_is_rejected() -> None:
-    with pytest.raises(ValueError, match="anytime"):
+    with pytest.raises(ValueError, match="unit-first, anytime"):
         FastDownwardPlanner("lama-2011")
     with pytest.raises(ValueError, match="improve_s"):
         FastDownwardPlanner(improve_s=0.0)
+    with pytest.raises(ValueError, match="improve_s"):
+        FastDownwardPlanner("anytime", improve_s=float("inf"))
 
 
 @pytest.mark.parametrize("timeout_s", [0.0, -1.0, float("inf"), float("nan")])
@@ -69,7 +89,7 @@ def test_a_timeout_is_required(library_problem: Problem, timeout_s: float) -> No
         FastDownwardPlanner().solve(library_problem, timeout_s)
 
 
-# -- Fast Downward -----------------------------------------------------------------------------
+# -- Fast Downward: plans ----------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("config", FAST_DOWNWARD_CONFIGS)
@@ -80,6 +100,7 @@ def test_every_config_solves_the_library(library_problem: Problem, config: str) 
     assert {a.name for a in result.actions} == {"goto_shelf", "goto_table", "fetch", "place"}
     assert result.cost is not None and result.cost > 0
     assert result.engine == "fast-downward"
+    assert _plan_reaches_the_goals(library_problem, result.actions)
 
 
 def test_cost_aware_configs_beat_the_cost_blind_one(
@@ -89,15 +110,47 @@ def test_cost_aware_configs_beat_the_cost_blind_one(
     costs = {c: FastDownwardPlanner(c).solve(problem, 60.0).cost for c in FAST_DOWNWARD_CONFIGS}
     assert all(cost is not None for cost in costs.values())
     assert costs["optimal"] <= costs["anytime"] <= costs["greedy"]  # type: ignore[operator]
-    assert costs["anytime"] < costs["lama-first"]  # type: ignore[operator]
+    assert costs["optimal"] <= costs["unit-first"] < costs["lama-first"]  # type: ignore[operator]
+    # (`anytime` is no longer cheaper than lama-first here since fetch and place cost their
+    # durations: its real-cost greedy first plan is the worse one.)
 
 
-def test_same_problem_same_plan(library_problem: Problem) -> None:
+def test_the_default_plans_no_worse_than_lama_first_on_a_larger_problem(
+    synthetic_problem: Callable[[int], Problem],
+) -> None:
+    problem = synthetic_problem(20)
+    default = FastDownwardPlanner().solve(problem, 60.0)
+    lama = FastDownwardPlanner("lama-first").solve(problem, 60.0)
+    assert default.solved and lama.solved, (default.message, lama.message)
+    assert default.cost is not None and lama.cost is not None
+    assert default.cost <= lama.cost
+    assert _plan_reaches_the_goals(problem, default.actions)
+
+
+def test_lama_first_takes_over_when_the_first_search_has_no_plan_by_its_checkpoint(
+    synthetic_problem: Callable[[int], Problem], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    problem = synthetic_problem(14)
+    started: list[ChildProcess] = []
+
+    class Recorded(ChildProcess):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            started.append(self)
+
+    monkeypatch.setattr(engines, "ChildProcess", Recorded)
     planner = FastDownwardPlanner()
-    first = planner.solve(library_problem, 30.0)
-    second = planner.solve(library_problem, 30.0)
-    assert first.actions == second.actions
-    assert first.cost == second.cost
+    planner._search = "astar(lmcut())"  # a first search that takes far too long here
+    monkeypatch.setattr(engines, "_FIRST_SHARE", 0.0)  # its checkpoint: at once
+    result = planner.solve(problem, 30.0)
+    assert result.solved, result.message
+    assert "lama-first" in result.message
+    assert _plan_reaches_the_goals(problem, result.actions)
+    first, fallback = started
+    assert first.outcome().timed_out  # killed once lama-first had a plan
+    assert not _exists(first.pid) and not _exists(fallback.pid)
+    lama = FastDownwardPlanner("lama-first").solve(problem, 30.0)
+    assert result.cost is not None and lama.cost is not None and result.cost <= lama.cost
 
 
 def test_zero_goals_give_the_empty_plan_without_a_process(
@@ -107,6 +160,7 @@ def test_zero_goals_give_the_empty_plan_without_a_process(
         raise AssertionError("no engine process for an empty goal")
 
     monkeypatch.setattr("activeobs.planning.engines.run_until", no_process)
+    monkeypatch.setattr(WarmModuleRunner, "try_run", no_process)
     problem = library_problem.clone()
     problem.clear_goals()
     result = FastDownwardPlanner().solve(problem, 10.0)
@@ -120,34 +174,156 @@ def test_unsolvable_problem(unsolvable_problem: Problem) -> None:
     assert result.actions == ()
 
 
-def test_timeout_ends_the_downward_process(synthetic_problem: Callable[[int], Problem]) -> None:
+# -- Fast Downward: determinism ----------------------------------------------------------------
+
+
+def test_same_problem_same_plan(library_problem: Problem) -> None:
+    planner = FastDownwardPlanner()
+    first = planner.solve(library_problem, 30.0)
+    second = planner.solve(library_problem, 30.0)
+    assert first.actions == second.actions
+    assert first.cost == second.cost
+
+
+def test_same_plan_when_the_last_improvement_stops_at_its_limit(
+    synthetic_problem: Callable[[int], Problem],
+) -> None:
+    problem = synthetic_problem(12)
+    planner = FastDownwardPlanner()
+    first = planner.solve(problem, 60.0)
+    second = planner.solve(problem, 60.0)
+    assert first.solved, first.message
+    assert "stopped at their time limit" in first.message  # the case this test is about
+    assert first.actions == second.actions and first.cost == second.cost
+
+
+def test_warm_and_cold_translators_give_the_same_plan(
+    synthetic_problem: Callable[[int], Problem],
+) -> None:
+    problem = synthetic_problem(6)
+    warm = FastDownwardPlanner(warm=True).solve(problem, 60.0)
+    cold = FastDownwardPlanner(warm=False).solve(problem, 60.0)
+    assert warm.solved and cold.solved
+    assert warm.actions == cold.actions and warm.cost == cold.cost
+
+
+def test_the_warm_translator_writes_the_bytes_of_a_fresh_interpreter(
+    synthetic_problem: Callable[[int], Problem], tmp_path: Path
+) -> None:
+    writer = ProblemWriter(synthetic_problem(10))
+    (tmp_path / "domain.pddl").write_text(writer.get_domain())
+    (tmp_path / "problem.pddl").write_text(writer.get_problem())
+    env = engines._translator_env(engines._fast_downward_bin_dir())
+    argv = ["domain.pddl", "problem.pddl", "--sas-file"]
+    deadline_s = time.monotonic() + 60.0
+    with WarmModuleRunner("fast_downward.translate", python=sys.executable, env=env) as runner:
+        for name in ("warm-1.sas", "warm-2.sas"):
+            outcome = runner.run([*argv, name], deadline_s=deadline_s, cwd=tmp_path)
+            assert outcome.returncode == 0, outcome.stdout + outcome.stderr
+            assert "Done!" in outcome.stdout
+    cold = run_until(
+        [sys.executable, "-m", "fast_downward.translate", *argv, "cold.sas"],
+        deadline_s=deadline_s,
+        cwd=tmp_path,
+        env=env,
+    )
+    assert cold.returncode == 0
+    sas = (tmp_path / "cold.sas").read_bytes()
+    assert sas.startswith(b"begin_version")
+    assert (tmp_path / "warm-1.sas").read_bytes() == sas
+    assert (tmp_path / "warm-2.sas").read_bytes() == sas
+
+
+def test_same_plan_in_another_process(library_problem: Problem) -> None:
+    script = (
+        "from tests.planning.conftest import default_library_problem\n"
+        "from activeobs.planning import FastDownwardPlanner\n"
+        "r = FastDownwardPlanner().solve(default_library_problem(), 60.0)\n"
+        "print(r.cost)\n"
+        "print(*r.actions, sep='\\n')\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONHASHSEED"}  # a random hash seed
+    root = Path(__file__).resolve().parents[2]
+    run = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=root
+    )
+    assert run.returncode == 0, run.stderr
+    here = FastDownwardPlanner().solve(library_problem, 60.0)
+    assert run.stdout.splitlines() == [str(here.cost), *map(str, here.actions)]
+
+
+# -- Fast Downward: the deadline ---------------------------------------------------------------
+
+
+def test_timeout_ends_the_downward_process(
+    synthetic_problem: Callable[[int], Problem], monkeypatch: pytest.MonkeyPatch
+) -> None:
     # A* with LM-cut needs far longer than this for 14 deliveries; the translator does not.
     problem = synthetic_problem(14)
-    before = _processes_named("downward")
-    result = FastDownwardPlanner("optimal").solve(problem, timeout_s=2.0)
-    assert result.status is PlanStatus.TIMEOUT
+    outcomes: list[ProcessOutcome] = []
+
+    def recording(*args: object, **kwargs: object) -> ProcessOutcome:
+        outcomes.append(run_until(*args, **kwargs))  # type: ignore[arg-type]
+        return outcomes[-1]
+
+    planner = FastDownwardPlanner("optimal")
+    assert planner.solve(synthetic_problem(1), timeout_s=30.0).solved  # the translator is warm
+    monkeypatch.setattr("activeobs.planning.engines.run_until", recording)
+    result = planner.solve(problem, timeout_s=3.0)
+    assert result.status is PlanStatus.TIMEOUT, result.message
     assert "search" in result.message  # the search binary was running when time ran out
     assert result.actions == ()
-    assert _processes_named("downward") - before == set()
+    (search,) = outcomes
+    assert search.timed_out and not _exists(search.pid)
+
+
+def test_a_translator_past_the_deadline_is_killed_and_the_server_stays(
+    synthetic_problem: Callable[[int], Problem], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    problem = synthetic_problem(100)  # about a second to translate
+    outcomes: list[ProcessOutcome] = []
+    real_try_run = WarmModuleRunner.try_run
+
+    def recording(self: WarmModuleRunner, *args: object, **kwargs: object) -> ProcessOutcome:
+        outcome = real_try_run(self, *args, **kwargs)  # type: ignore[arg-type]
+        assert outcome is not None
+        outcomes.append(outcome)
+        return outcome
+
+    monkeypatch.setattr(WarmModuleRunner, "try_run", recording)
+    planner = FastDownwardPlanner()
+    result = planner.solve(problem, timeout_s=0.3)
+    assert result.status is PlanStatus.TIMEOUT
+    assert "translator" in result.message
+    (translate,) = outcomes
+    assert translate.timed_out and not _exists(translate.pid)
+    server = engines._warm_translator(engines._fast_downward_bin_dir()).server_pid
+    assert server is not None and _exists(server)
+    assert translate.pid != server
+    assert planner.solve(synthetic_problem(3), timeout_s=30.0).solved
 
 
 def test_an_engine_failure_is_an_error_with_its_message(
     library_problem: Problem, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    calls: list[str] = []
-
     def failing_search(cmd: list[object], **kwargs: object) -> ProcessOutcome:
-        calls.append(str(cmd[0]))
-        if len(calls) == 1:  # let the translator run for real
-            return run_until(cmd, **kwargs)  # type: ignore[arg-type]
+        assert Path(str(cmd[0])).name == "downward"  # the translator runs in its server
         return ProcessOutcome(
             pid=1, returncode=32, stdout="", stderr="search: bad things\n", elapsed_s=0.0
         )
 
     monkeypatch.setattr("activeobs.planning.engines.run_until", failing_search)
-    result = FastDownwardPlanner().solve(library_problem, 30.0)
+    result = FastDownwardPlanner("greedy").solve(library_problem, 30.0)
     assert result.status is PlanStatus.ERROR
     assert "code 32" in result.message and "bad things" in result.message
+
+
+def test_a_failing_first_search_of_the_default_is_an_error(library_problem: Problem) -> None:
+    planner = FastDownwardPlanner()
+    planner._search = "no_such_search()"  # the binary rejects it at once
+    result = planner.solve(library_problem, 30.0)
+    assert result.status is PlanStatus.ERROR
+    assert "search exited with code" in result.message and "no_such_search" in result.message
 
 
 def test_an_interrupted_anytime_search_keeps_its_best_plan(tmp_path: Path) -> None:
@@ -163,6 +339,49 @@ def test_an_interrupted_anytime_search_keeps_its_best_plan(tmp_path: Path) -> No
     (tmp_path / "plan.1").unlink()
     (tmp_path / "plan.2").unlink()
     assert planner._search_outcome(killed, plan).status is PlanStatus.TIMEOUT
+
+
+def test_an_iterated_search_that_ends_on_a_failed_phase_is_solved(tmp_path: Path) -> None:
+    # Fast Downward exits with 12 ("incomplete") when the last phase of an iterated search
+    # finds nothing, though earlier phases wrote plans.
+    planner = FastDownwardPlanner()
+    (tmp_path / "plan.1").write_text("(fetch b s)\n; cost = 9 (general cost)\n")
+    (tmp_path / "plan.2").write_text("(fetch b s)\n; cost = 7 (general cost)\n")
+    stdout = "Time limit reached. Abort search.\n"
+    ended = ProcessOutcome(pid=1, returncode=12, stdout=stdout, stderr="", elapsed_s=1.0)
+    outcome = planner._search_outcome(ended, tmp_path / "plan")
+    assert outcome.status is PlanStatus.SOLVED
+    assert outcome.plan_text is not None and "cost = 7" in outcome.plan_text
+    assert "best of 2 plans" in outcome.message and "time limit" in outcome.message
+    for name in ("plan.1", "plan.2"):
+        (tmp_path / name).unlink()
+    assert planner._search_outcome(ended, tmp_path / "plan").status is PlanStatus.UNSOLVABLE
+
+
+# -- writing PDDL ------------------------------------------------------------------------------
+
+
+def test_problem_writer_writes_what_the_pddl_writer_writes(
+    library_problem: Problem, synthetic_problem: Callable[[int], Problem]
+) -> None:
+    for problem in (library_problem, synthetic_problem(15)):
+        fast = ProblemWriter(problem)
+        slow = PDDLWriter(problem.clone())  # the writer fills in defaults: keep ours apart
+        assert fast.get_domain() == slow.get_domain()
+        assert fast.get_problem() == slow.get_problem()
+        assert "(= (travel-cost " in fast.get_problem()
+
+
+def test_problem_writer_falls_back_for_true_defaults() -> None:
+    problem = Problem("lights")
+    room = UserType("room")
+    lit = Fluent("lit", room=room)
+    problem.add_fluent(lit, default_initial_value=True)
+    problem.add_objects([Object("a", room), Object("b", room)])
+    problem.add_goal(lit(problem.object("a")))
+    text = ProblemWriter(problem).get_problem()
+    assert text == PDDLWriter(problem.clone()).get_problem()
+    assert "(lit a)" in text and "(lit b)" in text  # the defaults are written
 
 
 def test_plan_names_map_back_through_the_writer() -> None:
