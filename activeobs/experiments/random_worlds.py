@@ -38,6 +38,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
+from activeobs.domains.library.synthetic import PLACE_TYPES
 from activeobs.scenario.checks import check_scenario
 from activeobs.scenario.schema import (
     Camera,
@@ -45,7 +46,6 @@ from activeobs.scenario.schema import (
     Knowledge,
     MoverEvent,
     Movers,
-    PlaceType,
     PriorFact,
     Robot,
     Room,
@@ -55,7 +55,6 @@ from activeobs.scenario.schema import (
     Simulation,
     StartPose,
     StochasticMovers,
-    Surface,
     Wall,
     World,
     WorldObject,
@@ -66,10 +65,6 @@ from activeobs.world.pose import Pose2D, heading
 from activeobs.world.visibility import CameraModel
 
 SHELF, TABLE = "shelf", "table"  # the library's place types
-PLACE_TYPES = {
-    SHELF: PlaceType(slots=5, occludes=True, surface=Surface.FACE),
-    TABLE: PlaceType(slots=3, occludes=False, surface=Surface.TOP),
-}
 
 IntRange = tuple[int, int]
 FloatRange = tuple[float, float]

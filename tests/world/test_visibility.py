@@ -3,6 +3,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -172,3 +173,31 @@ def test_a_place_that_does_not_occlude_hides_nothing(
     marker = shelf_b.marker_slots[2]
     assert CAMERA.sees_point(facing((5.5, 4.0), marker), marker, shelf_b, plan)
     assert not CAMERA.sees_point(facing((3.0, 4.0), marker), marker, shelf_b, plan)
+
+
+@pytest.mark.parametrize(
+    "camera",
+    [
+        CameraModel(fov_deg=60.0, range_m=3.0, max_view_angle_deg=60.0),
+        CameraModel(fov_deg=120.0, range_m=2.0, max_view_angle_deg=45.0),
+        CameraModel(fov_deg=360.0, range_m=4.0, max_view_angle_deg=85.0),
+    ],
+)
+def test_batched_coverage_equals_one_by_one(library_plan: FloorPlan, camera: CameraModel) -> None:
+    rng = np.random.default_rng(17)
+    for place in library_plan.places.values():
+        cx, cy = place.look_at_xy
+        poses = [
+            Pose2D(float(x), float(y), float(yaw))
+            for x, y, yaw in zip(
+                rng.uniform(cx - 4.0, cx + 4.0, 150),
+                rng.uniform(cy - 4.0, cy + 4.0, 150),
+                rng.uniform(-math.pi, math.pi, 150),
+                strict=True,
+            )
+        ]
+        # Facing the place, as viewpoints do, so that some poses do cover it.
+        poses += [Pose2D(p.x_m, p.y_m, heading(p.xy(), place.look_at_xy)) for p in poses]
+        batched = camera.covers_many(poses, place, library_plan).tolist()
+        assert batched == [camera.covers(p, place, library_plan) for p in poses]
+        assert any(batched)

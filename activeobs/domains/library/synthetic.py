@@ -32,7 +32,7 @@ _SHELF_PITCH_M = 2.5  # centre-to-centre along a wall
 _TABLE_PITCH_M = 3.0
 _ROOM_HEIGHT_M = 12.0
 HERE = "here"  # the library domain's name for the robot's position off the places
-_TYPES = {
+PLACE_TYPES = {  # the library's shelves and tables, as its packaged scenario has them
     "shelf": PlaceType(slots=5, occludes=True, surface=Surface.FACE),
     "table": PlaceType(slots=3, occludes=False, surface=Surface.TOP),
 }
@@ -85,7 +85,7 @@ def synthetic_library(n_books: int, *, seed: int = 0) -> Scenario:
     # the same seed keeps giving the same planning problem.
     load = Counter([b.at for b in books] + destinations)
     places = [
-        p.model_copy(update={"slots": max(_TYPES[p.type].slots, load[p.name])}) for p in places
+        p.model_copy(update={"slots": max(PLACE_TYPES[p.type].slots, load[p.name])}) for p in places
     ]
     prior = tuple(PriorFact(fact=f"on({b.name}, {b.at})", confidence=0.9) for b in books)
     return Scenario(
@@ -95,7 +95,7 @@ def synthetic_library(n_books: int, *, seed: int = 0) -> Scenario:
         domain="library",
         world=World(
             room=Room(width_m=width_m, height_m=_ROOM_HEIGHT_M),
-            place_types=_TYPES,
+            place_types=PLACE_TYPES,
             places=tuple(places),
         ),
         robot=Robot(start=StartPose(x_m=width_m / 2.0, y_m=_ROOM_HEIGHT_M / 2.0)),
