@@ -24,18 +24,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from activeobs.domains.library import HERE, LibraryDomain, PlanningState, TravelCost
-from activeobs.domains.library.synthetic import straight_line_travel, synthetic_library
-from activeobs.planning import FastDownwardPlanner
-from activeobs.planning.routing import (
-    HeldItem,
-    Request,
-    RouteResult,
-    Visit,
-    VisitKind,
-    routing_available,
-    solve_deliveries,
-)
+from activeobs.domain.interface import PlanningState, Travel
+from activeobs.domains.library.synthetic import HERE, straight_line_travel, synthetic_library
+from activeobs.domains.pddl import PddlDomain
+from activeobs.domains.registry import make_domain
+from activeobs.planning import FastDownwardPlanner, TaskPlanner
+from activeobs.planning.result import PlanResult
+from activeobs.planning.routing import DeliveryRouter, routing_available
 
 FD_CONFIGS = ("unit-first", "anytime", "greedy", "lama-first")
 ROUTER = "ortools-routing"
@@ -56,46 +51,25 @@ class Row:
     note: str = ""
 
 
-def route(
-    domain: LibraryDomain,
-    state: PlanningState,
-    travel: TravelCost,
-    *,
-    timeout_s: float,
-    improve_solutions: int = 100,
-) -> RouteResult:
-    """The router on the deliveries of `state`, with the PDDL's costs."""
-    durations = {VisitKind.PICKUP: "fetch", VisitKind.DROP: "place"}
-
-    def service_s(visit: Visit) -> float:
-        return domain.task_specs[durations[visit.kind]].nominal_duration_s or 0.0
-
-    located = state.located()
-    requests = [
-        Request(b, located[b], state.goals[b]) for b in state.planned_books() if b in located
-    ]
-    held = None if state.holding is None else HeldItem(state.holding, state.goals[state.holding])
-    return solve_deliveries(
-        state.robot_at,
-        requests,
-        travel,
-        held=held,
-        service_s=service_s,
-        time_limit_s=timeout_s,
-        improve_solutions=improve_solutions,
-    )
+def plan(
+    domain: PddlDomain, state: PlanningState, travel: Travel, planner: TaskPlanner, timeout_s: float
+) -> tuple[PlanResult, tuple[str, ...]]:
+    """One planning call as the task decision agent makes it: the result and its steps."""
+    outcome = domain.plan(state, travel, planner, timeout_s=timeout_s, plan_id="b")
+    return outcome.result, tuple(f"{s.behavior}({','.join(s.args)})" for s in outcome.steps)
 
 
-def replan_state(state: PlanningState, best: RouteResult) -> PlanningState:
-    """`state` after the first deliveries of `best`, the robot at the last table."""
-    drops = [v for v in best.visits if v.kind is VisitKind.DROP]
+def replan_state(domain: PddlDomain, state: PlanningState, steps: tuple[str, ...]) -> PlanningState:
+    """`state` after the first deliveries of `steps` (a plan for it), the robot where the last
+    of them put its book down."""
+    drops = [s for s in steps if s.startswith("place(")]
     done = drops[: max(1, min(REPLAN_DONE, len(drops) - 1))]
-    delivered = {v.item for v in done}
+    delivered = {d[len("place(") : -1].split(",")[0] for d in done}
+    last_table = done[-1][len("place(") : -1].split(",")[1]
     return PlanningState(
-        robot_at=done[-1].location,
-        holding=None,
-        book_places={b: p for b, p in state.book_places.items() if b not in delivered},
-        goals={b: t for b, t in state.goals.items() if b not in delivered},
+        robot_at=last_table,
+        facts=tuple(f for f in state.facts if f.args[:1] not in {(b,) for b in delivered}),
+        goals=tuple(g for g in state.goals if g.args[0] not in delivered),
     )
 
 
@@ -115,29 +89,21 @@ def measure(
 
 
 def bench_state(
-    domain: LibraryDomain,
+    domain: PddlDomain,
     state: PlanningState,
-    travel: TravelCost,
-    planners: dict[str, FastDownwardPlanner],
+    travel: Travel,
+    planners: dict[str, TaskPlanner],
     args: argparse.Namespace,
 ) -> list[Row]:
     rows = []
     for label, planner in planners.items():
 
-        def fd_call(planner: FastDownwardPlanner = planner) -> tuple[bool, int | None, str]:
-            result, _ = domain.plan(state, travel, planner, timeout_s=args.timeout, plan_id="b")
+        def call(planner: TaskPlanner = planner) -> tuple[bool, int | None, str]:
+            result, _ = plan(domain, state, travel, planner, args.timeout)
             return result.solved, result.cost, "" if result.solved else str(result.status)
 
-        times_s, cost, note = measure(fd_call, args.repeats, args.slow)
+        times_s, cost, note = measure(call, args.repeats, args.slow)
         rows.append(Row(label, times_s, cost, note))
-    if routing_available():
-
-        def route_call() -> tuple[bool, int | None, str]:
-            result = route(domain, state, travel, timeout_s=args.timeout)
-            return result.solved, result.cost, "" if result.solved else str(result.status)
-
-        times_s, cost, note = measure(route_call, args.repeats, args.slow)
-        rows.append(Row(ROUTER, times_s, cost, note))
     return rows
 
 
@@ -150,7 +116,13 @@ def main() -> None:
     parser.add_argument("--slow", type=float, default=5.0, help="no repeats past this")
     args = parser.parse_args()
 
-    planners = {f"fd {config}": FastDownwardPlanner(config) for config in FD_CONFIGS}
+    planners: dict[str, TaskPlanner] = {
+        f"fd {config}": FastDownwardPlanner(config) for config in FD_CONFIGS
+    }
+    best_router = None
+    if routing_available():
+        planners[ROUTER] = DeliveryRouter(FastDownwardPlanner())
+        best_router = DeliveryRouter(FastDownwardPlanner(), improve_solutions=1000)
     print(
         f"synthetic library seed {args.seed}, straight-line travel; {args.repeats} calls each "
         f"(1 when one fails or takes > {args.slow:g} s), {args.timeout:g} s per call; 2 cores"
@@ -160,15 +132,16 @@ def main() -> None:
     print(header + f"{'n':>2} {'cost':>8} {'+%':>6}  note")
     for n_books in args.books:
         scenario = synthetic_library(n_books, seed=args.seed)
-        domain = LibraryDomain.from_scenario(scenario)
+        domain = make_domain(scenario)
         travel = straight_line_travel(scenario)
         first = domain.initial_state()
         assert first.robot_at == HERE
-        reference = route(domain, first, travel, timeout_s=60.0, improve_solutions=1000)
-        states = [("first", first), ("replan", replan_state(first, reference))]
+        reference_planner = best_router or FastDownwardPlanner()
+        _, reference = plan(domain, first, travel, reference_planner, 60.0)
+        states = [("first", first), ("replan", replan_state(domain, first, reference))]
         for name, state in states:
             rows = bench_state(domain, state, travel, planners, args)
-            best_ref = route(domain, state, travel, timeout_s=60.0, improve_solutions=1000).cost
+            best_ref = plan(domain, state, travel, reference_planner, 60.0)[0].cost
             known = [c for c in (best_ref, *(r.cost for r in rows)) if c is not None]
             best = min(known) if known else None
             for row in rows:

@@ -19,14 +19,14 @@ import numpy as np
 
 from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillState
 from activeobs.scenario import Scenario, load_scenario
-from activeobs.sim import LibrarySim
+from activeobs.sim import WorldSim
 from activeobs.world.floorplan import FloorPlan
 from activeobs.world.paths import NoPathError, PathPlanner
 from activeobs.world.viewpoints import Viewpoints
 from activeobs.world.visibility import CameraModel
 
 
-def tour(sim: LibrarySim, step: Callable[[LibrarySim], object]) -> float:
+def tour(sim: WorldSim, step: Callable[[WorldSim], object]) -> float:
     """Visit every place in map order: navigate there, then scan it. Returns virtual seconds."""
     sim.reset()
     for place in sim.floorplan.places:
@@ -41,10 +41,10 @@ def tour(sim: LibrarySim, step: Callable[[LibrarySim], object]) -> float:
 def bench_tour(scenario: Scenario, repeats: int) -> None:
     tick_s = scenario.scheduling.tick_s
 
-    def by_tick(sim: LibrarySim) -> object:
+    def by_tick(sim: WorldSim) -> object:
         return sim.step(tick_s)
 
-    def by_event(sim: LibrarySim) -> object:
+    def by_event(sim: WorldSim) -> object:
         next_s = sim.next_event_s()
         assert next_s is not None
         return sim.advance(next_s)
@@ -52,7 +52,7 @@ def bench_tour(scenario: Scenario, repeats: int) -> None:
     for label, step in ((f"tick {tick_s} s", by_tick), ("event to event", by_event)):
         for cache in ("cold", "warm"):
             ratios, walls, virtual_s = [], [], 0.0
-            sim = LibrarySim(scenario)
+            sim = WorldSim(scenario)
             if cache == "warm":
                 tour(sim, step)
             for _ in range(repeats):

@@ -125,12 +125,22 @@ class ObservationBehaviorEntry(_Model):
     result: str
 
 
+class RoutingEntry(_Model):
+    """Deliveries with capacity 1, for the `ortools-routing` planner: a goal `goal(object,
+    place)` is served by `pick` at the object's place, then `drop` at the goal's place."""
+
+    goal: str = Field(description="an observable predicate: where a delivery puts its object")
+    pick: str = Field(description="the task behavior that picks the object up (skill pick)")
+    drop: str = Field(description="the task behavior that puts it down (skill place)")
+
+
 class BehaviorsFile(_Model):
     robot: RobotEntry = RobotEntry()
     costs: CostsEntry = CostsEntry()
     observables: dict[str, ObservableEntry]
     task_behaviors: dict[str, TaskBehaviorEntry]
     observation_behaviors: dict[ObservationKind, ObservationBehaviorEntry]
+    routing: RoutingEntry | None = None
     plugin: str | None = Field(None, description="module:Class of a PddlDomain subclass")
 
 
@@ -447,6 +457,35 @@ def _check(template: Problem, behaviors: BehaviorsFile) -> list[str]:
                 )
         if obs.skill != "scan":
             problems.append(f"observation_behaviors.{kind}.skill: expected scan")
+    if behaviors.routing is not None:
+        problems += _check_routing(behaviors.routing, behaviors, actions)
+    return problems
+
+
+def _check_routing(
+    routing: RoutingEntry, behaviors: BehaviorsFile, actions: Mapping[str, InstantaneousAction]
+) -> list[str]:
+    problems: list[str] = []
+    if routing.goal not in behaviors.observables:
+        problems.append(f"routing.goal: {routing.goal} is not an observable")
+    for key, name, skill in (("pick", routing.pick, "pick"), ("drop", routing.drop, "place")):
+        entry = behaviors.task_behaviors.get(name)
+        if entry is None or entry.skill != skill:
+            problems.append(f"routing.{key}: no task behavior {name} with skill {skill}")
+    drop = behaviors.task_behaviors.get(routing.drop)
+    action = actions.get(routing.drop)
+    if drop is not None and action is not None and routing.goal in behaviors.observables:
+        wanted = (drop.args.get("object"), drop.args.get("place"))
+        adds = {
+            tuple(str(a) for a in e.fluent.args)
+            for e in action.effects
+            if e.fluent.fluent().name == routing.goal and e.value.is_true()
+        }
+        if wanted not in adds:
+            problems.append(
+                f"routing.drop: {routing.drop} does not make {routing.goal}(?{wanted[0]}, "
+                f"?{wanted[1]}) true"
+            )
     return problems
 
 

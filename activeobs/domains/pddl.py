@@ -24,9 +24,11 @@ from activeobs.domain.facts import Fact
 from activeobs.domain.interface import Domain, PlanningState, PlanOutcome, Travel
 from activeobs.domain.specs import Observable, ObservationBehaviorSpec, TaskBehaviorSpec
 from activeobs.domains.definition import DomainDefinition
+from activeobs.domains.routed import DeliveryRoutes
 from activeobs.planning.cache import PlanMemo
 from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlannedAction, PlanResult, PlanStatus
+from activeobs.planning.routing import DeliveryRouter
 from activeobs.robot.skills import NavigateGoal, PickGoal, PlaceGoal, SkillGoal
 from activeobs.scenario.schema import Scenario
 
@@ -60,6 +62,13 @@ class PddlDomain(Domain):
         self._robot_at = behaviors.robot.at
         self._travel_function = behaviors.costs.travel
         self._units_per_s = behaviors.costs.units_per_s
+
+    @cached_property
+    def _routes(self) -> DeliveryRoutes | None:
+        """The routing view, if behaviors.yaml declares deliveries (`routing`)."""
+        if self.definition.behaviors.routing is None:
+            return None
+        return DeliveryRoutes(self)
 
     # -- what the domain is ---------------------------------------------------------------------
 
@@ -228,6 +237,17 @@ class PddlDomain(Domain):
     ) -> PlanResult:
         if not state.goals:
             return PlanResult(PlanStatus.SOLVED, (), 0.0, planner.name, "no goals", cost=0)
+        if isinstance(planner, DeliveryRouter):
+            routed = (
+                self._routes.plan(
+                    state, travel, planner, timeout_s=timeout_s, stand_ins=dict(stand_ins)
+                )
+                if self._routes is not None
+                else None
+            )
+            if routed is not None:
+                return routed
+            planner = planner.fallback  # a state the router cannot express
         problem, costs = self.build_problem(state, travel, stand_ins)
         if memo is None:
             return planner.solve(problem, timeout_s)

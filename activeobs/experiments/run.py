@@ -57,20 +57,21 @@ class RunContext:
         self,
         scenario: Scenario,
         *,
-        planner_name: str = "fast-downward",
+        planner_name: str | None = None,
         services: FloorPlanServices | None = None,
         domain: Domain | None = None,
         planner: TaskPlanner | None = None,
     ) -> None:
         self.scenario = scenario
-        self._planner_name = planner_name
+        self._planner_name = planner_name or scenario.planner
         self._services = services
         self._domain = domain
         self._planner = planner
         self.memo = PlanMemo()
 
     @classmethod
-    def for_scenario(cls, scenario: Scenario, *, planner: str = "fast-downward") -> RunContext:
+    def for_scenario(cls, scenario: Scenario, *, planner: str | None = None) -> RunContext:
+        """`planner`: a planner name; default: the scenario's."""
         return cls(scenario, planner_name=planner)
 
     @property

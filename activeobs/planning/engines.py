@@ -655,8 +655,17 @@ class PyperplanPlanner(TaskPlanner):
 # --------------------------------------------------------------------------------------------
 # Registry
 
+
+def _router() -> TaskPlanner:
+    """The OR-Tools delivery router, with Fast Downward for what it cannot express."""
+    from activeobs.planning.routing import DeliveryRouter
+
+    return DeliveryRouter(FastDownwardPlanner())
+
+
 _PLANNERS: Mapping[str, Callable[[], TaskPlanner]] = {
     "fast-downward": FastDownwardPlanner,
+    "ortools-routing": _router,
     "pyperplan": PyperplanPlanner,
 }
 

@@ -8,7 +8,7 @@ OR-Tools' routing solver handles in milliseconds for hundreds of requests where 
 planner takes minutes (benchmarks/bench_planning.py). The module knows nothing of any domain:
 the domain layer turns requests into calls and visits into its own steps.
 
-ortools is imported on the first `solve_deliveries` call that needs it (the `routing` extra).
+ortools is imported on the first `solve_deliveries` call that needs it (0.1 s).
 """
 
 from __future__ import annotations
@@ -19,9 +19,19 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from activeobs.core.errors import ActiveObsError
+from activeobs.planning.engines import (
+    EngineOutcome,
+    PddlFiles,
+    PlannerUnavailableError,
+    TaskPlanner,
+)
+from activeobs.planning.result import PlanResult
+
+if TYPE_CHECKING:
+    from unified_planning.model import Problem
 
 TravelTime = Callable[[str, str], float]
 """Travel time in seconds between two named locations; math.inf: no path."""
@@ -30,7 +40,7 @@ SOLVER_NAME = "ortools-routing"
 
 
 class RoutingUnavailableError(ActiveObsError):
-    """The routing solver needs ortools (pip install 'activeobs[routing]')."""
+    """The routing solver needs ortools (pip install 'ortools>=9.15', a dependency of activeobs)."""
 
 
 class RouteStatus(StrEnum):
@@ -244,7 +254,7 @@ def _ortools() -> tuple[Any, Any, Any]:
         from ortools.util import optional_boolean_pb2
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise RoutingUnavailableError(
-            "the routing solver needs ortools: pip install 'activeobs[routing]'"
+            "the routing solver needs ortools (an activeobs dependency): pip install ortools"
         ) from exc
     return pywrapcp, routing_enums_pb2, optional_boolean_pb2
 
@@ -324,3 +334,52 @@ def _solve_order(
             break
         order.append(manager.IndexToNode(index) - 1)
     return order, hit, RouteStatus.SOLVED
+
+
+class DeliveryRouter(TaskPlanner):
+    """A planner for deliveries with capacity 1: the OR-Tools router where a domain can put
+    its problem as requests (see `activeobs.domains.routed`), and `fallback`, a PDDL planner,
+    for any other problem. As a `TaskPlanner` (`solve` of a PDDL problem) it is the fallback.
+
+    `improve_solutions` bounds the guided local search after the first local optimum (see
+    `solve_deliveries`): more is cheaper routes, slower."""
+
+    @property
+    def name(self) -> str:
+        return SOLVER_NAME
+
+    def __init__(self, fallback: TaskPlanner, *, improve_solutions: int = 100) -> None:
+        if not routing_available():
+            raise PlannerUnavailableError(
+                "ortools-routing needs ortools (an activeobs dependency): pip install ortools"
+            )
+        self.fallback = fallback
+        self.improve_solutions = improve_solutions
+
+    def solve(self, problem: Problem, timeout_s: float) -> PlanResult:
+        return self.fallback.solve(problem, timeout_s)
+
+    def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome:
+        raise AssertionError("solve goes to the fallback planner")  # never called
+
+    def route(
+        self,
+        start: str,
+        requests: Sequence[Request],
+        travel_s: Mapping[tuple[str, str], float],
+        *,
+        held: HeldItem | None,
+        service_s: Callable[[Visit], float],
+        units_per_s: int,
+        time_limit_s: float,
+    ) -> RouteResult:
+        return solve_deliveries(
+            start,
+            requests,
+            travel_s,
+            held=held,
+            service_s=service_s,
+            units_per_s=units_per_s,
+            time_limit_s=time_limit_s,
+            improve_solutions=self.improve_solutions,
+        )

@@ -33,6 +33,7 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
 
     problems = _check_unique_names(scenario)
     problems += _check_simulator(scenario)
+    problems += _check_planner(scenario)
     try:
         domain = load_definition(scenario.domain)
         domain_class(domain)  # a plugin that does not load would only fail when a run starts
@@ -45,6 +46,14 @@ def check_scenario(scenario: Scenario) -> list[Problem]:
         problems.append(Problem(("domain",), message))
     else:
         problems += _Checker(scenario, domain).problems()
+        if scenario.planner == "ortools-routing" and domain.behaviors.routing is None:
+            problems.append(
+                Problem(
+                    ("planner",),
+                    f"ortools-routing plans deliveries, and the {domain.name} domain declares "
+                    "none (no `routing` in its behaviors.yaml); use fast-downward",
+                )
+            )
     return [*problems, *check_layout(scenario)]
 
 
@@ -66,6 +75,16 @@ def _check_simulator(scenario: Scenario) -> list[Problem]:
     if scenario.simulator in names():
         return []
     return [Problem(("simulator",), expected_one_of(scenario.simulator, names(), what="simulator"))]
+
+
+def _check_planner(scenario: Scenario) -> list[Problem]:
+    from activeobs.planning.engines import planner_names
+
+    if scenario.planner in planner_names():
+        return []
+    return [
+        Problem(("planner",), expected_one_of(scenario.planner, planner_names(), what="planner"))
+    ]
 
 
 def _duplicates(values: Sequence[object], loc_of: Iterable[Loc], *, what: str) -> list[Problem]:

@@ -254,6 +254,11 @@ class Scenario(_Model):
         "library", min_length=1, max_length=4096, description="a registered domain or a folder"
     )
     simulator: Name = "world"
+    planner: Name = Field(
+        "fast-downward",
+        description="the task planner: fast-downward, pyperplan, or ortools-routing (deliveries "
+        "with capacity 1, for domains that declare `routing`; Fast Downward for the rest)",
+    )
     world: World
     robot: Robot
     camera: Camera = Camera()

@@ -11,13 +11,16 @@
 # - parcels go stale with a 30-minute half-life: workers move them often enough for an
 #   hour-old belief to be doubtful;
 # - drive limit 120 s: the longest drive across the floor takes about 50 s;
-# - the search looks first in the aisle where the parcel was last known (regions).
+# - the search looks first in the aisle where the parcel was last known (regions);
+# - deliveries are planned by the OR-Tools router (one parcel at a time): a replan over 40
+#   parcels takes it tens of milliseconds, Fast Downward 0.3-0.8 s (benchmarks/bench_domains.py).
 schema_version: 2
 name: warehouse
 description: Warehouse, 30 racks, 4 docks, 40 parcels, 15 deliveries; workers move parcels.
 seed: 11
 domain: warehouse
 simulator: world
+planner: ortools-routing
 
 world:
   room: {width_m: 30.0, height_m: 20.0}

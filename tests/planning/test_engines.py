@@ -61,7 +61,10 @@ def _plan_reaches_the_goals(problem: Problem, actions: Sequence[PlannedAction]) 
 
 
 def test_make_planner_knows_its_engines() -> None:
-    assert planner_names() == ("fast-downward", "pyperplan")
+    assert planner_names() == ("fast-downward", "ortools-routing", "pyperplan")
+    router = make_planner("ortools-routing")
+    assert router.name == "ortools-routing"
+    assert isinstance(router.fallback, FastDownwardPlanner)  # type: ignore[attr-defined]
     planner = make_planner("fast-downward")
     assert isinstance(planner, FastDownwardPlanner)
     assert planner.name == "fast-downward"
@@ -70,7 +73,7 @@ def test_make_planner_knows_its_engines() -> None:
 
 
 def test_make_planner_lists_the_known_names_for_an_unknown_one() -> None:
-    with pytest.raises(ValueError, match="fast-downward, pyperplan"):
+    with pytest.raises(ValueError, match="fast-downward, ortools-routing, pyperplan"):
         make_planner("popf")
 
 

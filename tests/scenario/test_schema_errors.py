@@ -60,7 +60,7 @@ def test_unknown_key_without_a_close_match(make_variant) -> None:
     problem = variant.problem(_error(variant), variant.line_of("zzz"), "zzz")
     assert (
         "unknown key 'zzz' (expected one of: schema_version, name, description, seed, domain, "
-        "simulator, world" in problem
+        "simulator, planner, world" in problem
     )
     assert "did you mean" not in problem
 

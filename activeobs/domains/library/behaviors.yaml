@@ -51,4 +51,8 @@ observation_behaviors:
     trigger: a task step needs on(?b, ?p) and its confidence is below the threshold
     result: on(?b, ?p) refreshed if ?b is seen there; not on(?b, ?p) if ?p is covered without it
 
+# Deliveries with capacity 1 (one book in the gripper): the `ortools-routing` planner orders
+# them as a routing problem, for libraries where PDDL search is too slow.
+routing: {goal: on, pick: fetch, drop: place}
+
 plugin: activeobs.domains.library.domain:LibraryDomain

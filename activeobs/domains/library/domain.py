@@ -16,7 +16,10 @@ class LibraryDomain(PddlDomain):
     ) -> list[tuple[str, str]]:
         """From where the robot is to every place; from each place a book lies on to each
         destination and back (after a delivery the robot fetches the next book). Books only
-        ever lie on the places of believed facts, and go where the goals say."""
+        ever lie on the places of believed facts, and go where the goals say. A state with
+        other goals gets every trip."""
+        if any(g.predicate != "on" for g in goals):
+            return super().trips(state, places, goals)
         located = {f.args[1] for f in state.facts if f.predicate == "on"}
         pickups = sorted(located & set(places))
         drops = sorted({g.args[1] for g in goals} & set(places))

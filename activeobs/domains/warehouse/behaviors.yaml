@@ -44,3 +44,7 @@ observation_behaviors:
     limit_s: 15.0
     trigger: a step needs stored(?p, ?b) and its confidence is below the threshold
     result: stored(?p, ?b) refreshed if the tag is read there; not stored(?p, ?b) if ?b is covered without it
+
+# Deliveries with capacity 1 (one parcel in the gripper): the `ortools-routing` planner orders
+# them as a routing problem.
+routing: {goal: stored, pick: pick, drop: drop}
