@@ -19,6 +19,11 @@ from activeobs.world.visibility import CameraModel
 
 
 class MapServices(Protocol):
+    @property
+    def max_speed_mps(self) -> float:
+        """The robot's top speed: distance over it bounds any travel time from below."""
+        ...
+
     def travel_s(self, start: Pose2D, goal: Pose2D) -> float:
         """Estimated driving time including turns; inf when there is no path."""
         ...
@@ -86,6 +91,10 @@ class FloorPlanServices:
     def with_scan_s(self, scan_s: float) -> FloorPlanServices:
         """The same map with another scan duration (viewpoints are not recomputed)."""
         return FloorPlanServices(self._floorplan, self._estimator, self._viewpoints, scan_s=scan_s)
+
+    @property
+    def max_speed_mps(self) -> float:
+        return self._speed_mps
 
     @property
     def floorplan(self) -> FloorPlan:

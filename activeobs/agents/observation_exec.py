@@ -13,6 +13,9 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
+import numpy.typing as npt
+
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
@@ -43,6 +46,16 @@ from activeobs.world.pose import Pose2D
 
 AT_VIEWPOINT_M = 0.05
 EXACT_PER_PLACE = 4
+
+
+@dataclass(frozen=True)
+class _Viewpoints:
+    """Viewpoints of several places, side by side."""
+
+    places: tuple[str, ...]
+    poses: tuple[Pose2D, ...]
+    xy: npt.NDArray[np.float64]
+    work_s: npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -101,6 +114,7 @@ class ObservationExecAgent(Agent):
         self._map = services
         self._threshold = threshold
         self._max_detour_s = max_detour_s
+        self._viewpoint_cache: dict[tuple[str, ...], _Viewpoints] = {}
         self._limit_s = limit_s
         self._period_s = trigger_period_s
         self._retry_after_s = retry_after_s
@@ -261,18 +275,37 @@ class ObservationExecAgent(Agent):
         # Straight-line bounds first, then exact path queries in order of the bound, stopping
         # as soon as no remaining candidate can beat the best found.
         bounded: list[tuple[float, int, str, str, Pose2D, float]] = []
+        speed_mps = self._map.max_speed_mps
+        here = np.array([pose.x_m, pose.y_m])
+        there = np.array([goal_pose.x_m, goal_pose.y_m])
         for goal in self._pending.values():
             if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
                 continue
-            for place in self._candidates(goal):
-                for vp in self._map.viewpoints(place):
-                    work_s = self._map.scan_work_s(vp, place)
-                    lower_to = self._map.lower_bound_s(pose, vp)
-                    if self._limit_s is not None and lower_to + work_s > self._limit_s:
-                        continue
-                    lower = lower_to + work_s + self._map.lower_bound_s(vp, goal_pose) - direct_s
-                    if lower <= self._max_detour_s:
-                        bounded.append((lower, len(bounded), goal.obs_id, place, vp, work_s))
+            candidates = self._viewpoint_arrays(tuple(self._candidates(goal)))
+            if candidates is None:
+                continue
+            # Straight-line bounds of every viewpoint at once (never above the exact times).
+            lower_to = np.hypot(*(candidates.xy - here).T) / speed_mps
+            lower = (
+                lower_to
+                + candidates.work_s
+                + np.hypot(*(candidates.xy - there).T) / speed_mps
+                - direct_s
+            )
+            keep = lower <= self._max_detour_s
+            if self._limit_s is not None:
+                keep &= lower_to + candidates.work_s <= self._limit_s
+            for i in np.flatnonzero(keep):
+                bounded.append(
+                    (
+                        float(lower[i]),
+                        len(bounded),
+                        goal.obs_id,
+                        candidates.places[i],
+                        candidates.poses[i],
+                        float(candidates.work_s[i]),
+                    )
+                )
         bounded.sort()
         best: Opportunity | None = None
         tried: dict[str, int] = {}
@@ -290,6 +323,25 @@ class ObservationExecAgent(Agent):
             if detour_s <= self._max_detour_s and (best is None or detour_s < best.detour_s):
                 best = Opportunity(obs_id, place, vp, travel_s, work_s, detour_s)
         return best
+
+    def _viewpoint_arrays(self, places: tuple[str, ...]) -> _Viewpoints | None:
+        """The viewpoints of `places` as arrays, with each one's turn and scan time. Cached:
+        the map is static, and the candidates of a search shrink one place at a time."""
+        if not places:
+            return None
+        found = self._viewpoint_cache.get(places)
+        if found is None:
+            if len(self._viewpoint_cache) > 256:
+                self._viewpoint_cache.clear()
+            pairs = [(p, vp) for p in places for vp in self._map.viewpoints(p)]
+            found = _Viewpoints(
+                places=tuple(p for p, _ in pairs),
+                poses=tuple(vp for _, vp in pairs),
+                xy=np.array([(vp.x_m, vp.y_m) for _, vp in pairs], dtype=float).reshape(-1, 2),
+                work_s=np.array([self._map.scan_work_s(vp, p) for p, vp in pairs], dtype=float),
+            )
+            self._viewpoint_cache[places] = found
+        return found
 
     def _request_blocking(self, goal: ObservationGoal) -> None:
         places = self._candidates(goal)

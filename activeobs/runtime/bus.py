@@ -74,6 +74,8 @@ class InProcessBus:
         self._serialize = serialize
         self._max_per_instant = max_messages_per_instant
         self._subs: list[_Subscription] = []
+        # topic -> its subscriptions, and which of them may start early (see `_deliver`)
+        self._routes: dict[str, tuple[tuple[_Subscription, ...], frozenset[int]]] = {}
         self._queue: deque[Envelope | bytes] = deque()
         self._seq = 0
         self._reply_handlers: dict[str, Handler] = {}
@@ -81,6 +83,7 @@ class InProcessBus:
 
     def subscribe(self, pattern: str, handler: Handler, *, subscriber: str) -> None:
         self._subs.append(_Subscription(pattern, handler, subscriber))
+        self._routes.clear()
 
     def publish(self, topic: str, payload: Payload, *, sender: str) -> None:
         self._enqueue(topic, payload, sender, reply_to="")
@@ -123,20 +126,36 @@ class InProcessBus:
         self.delivered += count
         return count
 
+    def _route(self, topic: str) -> tuple[tuple[_Subscription, ...], frozenset[int]]:
+        """The subscriptions a topic reaches, in subscription order, and the indices of those
+        whose handlers can start together: agents in other processes (a `begin`), each with
+        one subscription to the topic. Reply topics are used once: they are not kept."""
+        route = self._routes.get(topic)
+        if route is None:
+            targets = tuple(s for s in self._subs if topic_matches(s.pattern, topic))
+            counts = Counter(s.subscriber for s in targets)
+            early = frozenset(
+                i
+                for i, s in enumerate(targets)
+                if getattr(s.handler, "begin", None) is not None and counts[s.subscriber] == 1
+            )
+            route = (targets, early)
+            if not topic.startswith("_reply/"):
+                self._routes[topic] = route
+        return route
+
     def _deliver(self, envelope: Envelope) -> None:
         reply_handler = self._reply_handlers.pop(envelope.topic, None)
-        targets = [s for s in self._subs if topic_matches(s.pattern, envelope.topic)]
+        targets, early = self._route(envelope.topic)
         if reply_handler is not None:
             self._call(envelope.topic.split("/")[1], reply_handler, envelope)
         # Handlers of agents in other processes can start together (each agent once per
         # message); they are completed in subscription order, so the queue ends up as if they
         # had run one after the other.
-        counts = Counter(s.subscriber for s in targets)
         started: dict[int, Handler] = {}
-        for index, sub in enumerate(targets):
-            begin = getattr(sub.handler, "begin", None)
-            if begin is not None and counts[sub.subscriber] == 1:
-                started[index] = self._begin(sub.subscriber, envelope, begin)
+        for index in sorted(early):
+            sub = targets[index]
+            started[index] = self._begin(sub.subscriber, envelope, sub.handler.begin)  # type: ignore[attr-defined]
         for index, sub in enumerate(targets):
             self._call(sub.subscriber, started.get(index, sub.handler), envelope)
 

@@ -82,6 +82,7 @@ class FlatMap:
         self.views = viewpoints
         self.scan_s = 8.0
         self.path_factor = path_factor
+        self.max_speed_mps = 1.0
 
     def travel_s(self, start: Pose2D, goal: Pose2D) -> float:
         return start.distance_to(goal) * self.path_factor
