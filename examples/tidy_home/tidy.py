@@ -15,6 +15,8 @@ class TidyHome(PddlDomain):
     def trips(
         self, state: PlanningState, places: Sequence[str], goals: Sequence[Fact]
     ) -> list[tuple[str, str]]:
+        if any(g.predicate != "lies" for g in goals):
+            return super().trips(state, places, goals)  # other goals: every trip
         lying = {f.args[1] for f in state.facts if f.predicate == "lies"}
         pickups = sorted(lying & set(places))
         boxes = sorted({g.args[1] for g in goals} & set(places))
