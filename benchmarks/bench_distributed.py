@@ -1,13 +1,16 @@
 """The default active run in-process vs with every agent in its own process over Zenoh.
 
 Prints the wall time of the run itself (agents already up), the start-up of the agent
-processes, and the number of lockstep calls. Goal: the distributed run within 2x of in-process.
+processes (from their start to every host reachable), the lockstep calls made, and how long
+each agent process took to build its agent. Goals: the distributed run within 2x of
+in-process, start-up within 3 s.
 
-    python benchmarks/bench_distributed.py
+    python benchmarks/bench_distributed.py [--repeats N]
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import tempfile
 import time
@@ -19,7 +22,7 @@ from activeobs.planning.engines import make_planner
 from activeobs.scenario import load_scenario
 
 
-def main(repeats: int = 3) -> None:
+def main(repeats: int) -> None:
     scenario = load_scenario("library")
     context = RunContext.for_scenario(scenario)
     local = []
@@ -34,20 +37,34 @@ def main(repeats: int = 3) -> None:
         t0 = time.perf_counter()
         art = run_scenario(scenario, "active", context=cold)
         local.append(time.perf_counter() - t0)
-    remote, startup = [], []
+    remote, startup, total, calls, deferred = [], [], [], 0, 0
+    up: dict[str, list[float]] = {}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
             dist, launch = launch_run(scenario, "active", workdir=Path(tmp))
+            total.append(time.perf_counter() - t0)
+        for agent, seconds in launch.up_s().items():
+            up.setdefault(agent, []).append(seconds)
         assert dist.trace == art.trace, "the distributed trace differs from the in-process one"
+        assert not launch.restarts, f"restarts in a run without faults: {launch.restarts}"
         remote.append(launch.run_s)
         startup.append(launch.startup_s)
+        calls, deferred = launch.calls, launch.deferred
     lo, re_ = statistics.median(local), statistics.median(remote)
     print(f"default active run, {art.metrics.messages} messages, median of {repeats}:")
     print(f"  in-process (cold planner)  {lo:6.3f} s")
     print(f"  10 agent processes, Zenoh  {re_:6.3f} s  ({re_ / lo:.1f}x)")
     print(f"  start-up of the processes  {statistics.median(startup):6.3f} s")
+    print(f"  launch_run, all told       {statistics.median(total):6.3f} s")
+    print(f"  lockstep calls             {calls} ({deferred} deliveries held back and batched)")
     print("  traces identical: yes")
+    print("  each agent process, from its start to its host reachable (median):")
+    for agent in sorted(up):
+        print(f"    {agent:26s} {statistics.median(up[agent]):5.2f} s")
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    main(parser.parse_args().repeats)

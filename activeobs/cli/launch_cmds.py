@@ -5,12 +5,18 @@ from __future__ import annotations
 import tempfile
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from activeobs.cli.common import ScenarioArg, open_scenario, user_errors
 from activeobs.core.atomic import write_bytes_atomic
+from activeobs.core.errors import ActiveObsError
+
+if TYPE_CHECKING:
+    from activeobs.distributed.launcher import Launch
+
+INTERRUPTED_EXIT_CODE = 130  # as a shell reports a process ended by SIGINT
 
 
 class BusKind(StrEnum):
@@ -24,12 +30,16 @@ def launch(
     scheme: Annotated[str, typer.Option(help="Observation scheme.")] = "active",
     seed: Annotated[int | None, typer.Option(help="Seed; default: the scenario's.")] = None,
     workdir: Annotated[
-        Path | None, typer.Option(help="Spec, logs and the knowledge store; default: a temp dir.")
+        Path | None,
+        typer.Option(help="Spec, logs, credentials and call journals; default: a temp dir."),
     ] = None,
     trace: Annotated[Path | None, typer.Option(help="Write the run trace here.")] = None,
     endpoint: Annotated[
         str | None,
-        typer.Option(help="Where to listen, e.g. tcp/0.0.0.0:7447; default: loopback only."),
+        typer.Option(
+            help="Where to listen, e.g. tls/192.0.2.10:7447 (beyond this host: with a "
+            "--transport-config that allows it); default: a free loopback port."
+        ),
     ] = None,
     external: Annotated[
         str,
@@ -37,38 +47,67 @@ def launch(
     ] = "",
     transport_config: Annotated[
         Path | None,
-        typer.Option(help="Transport settings: TLS, authentication (docs/distributed.md)."),
+        typer.Option(
+            help="Transport settings: TLS, authentication (docs/distributed.md); default: "
+            "authentication with a password made for this run, in the work directory."
+        ),
     ] = None,
 ) -> None:
     """Run the simulator and each agent in its own process, connected over Zenoh."""
     from activeobs.experiments.run import run_scenario
 
+    others = frozenset(n.strip() for n in external.split(",") if n.strip())
     with user_errors():
+        if trace is not None and not trace.parent.is_dir():
+            raise ActiveObsError(f"--trace {trace}: there is no folder {trace.parent}")
+        if workdir is not None and workdir.exists() and not workdir.is_dir():
+            raise ActiveObsError(f"--workdir {workdir}: not a folder")
         loaded = open_scenario(scenario)
         if bus is BusKind.INPROCESS:
+            if others or endpoint is not None or transport_config is not None:
+                raise ActiveObsError(
+                    "--external, --endpoint and --transport-config need --bus zenoh"
+                )
             artifacts = run_scenario(loaded, scheme, seed=seed)
             restarts: list[str] = []
         else:
-            from activeobs.distributed.launcher import launch_run
+            from activeobs.distributed.launcher import check_options, launch_run
 
+            # Everything checked before a folder is made or a process started.
+            check_options(
+                loaded,
+                scheme,
+                endpoint=endpoint,
+                external=others,
+                transport_file=transport_config,
+            )
             folder = workdir or Path(tempfile.mkdtemp(prefix="activeobs-launch-"))
-            others = frozenset(n.strip() for n in external.split(",") if n.strip())
             if others:
                 typer.echo(
                     f"waiting for {', '.join(sorted(others))}: run on their host "
                     f"`activeobs agent --spec {folder}/spec.json --agent NAME`"
                 )
-            artifacts, launched = launch_run(
-                loaded,
-                scheme,
-                workdir=folder,
-                seed=seed,
-                endpoint=endpoint,
-                external=others,
-                transport_file=transport_config,
-            )
+            try:
+                artifacts, launched = launch_run(
+                    loaded,
+                    scheme,
+                    workdir=folder,
+                    seed=seed,
+                    endpoint=endpoint,
+                    external=others,
+                    transport_file=transport_config,
+                    on_up=_say_up,
+                )
+            except KeyboardInterrupt:
+                typer.echo(f"interrupted: every agent process stopped; logs in {folder}/logs")
+                raise typer.Exit(code=INTERRUPTED_EXIT_CODE) from None
             restarts = launched.restarts
             typer.echo(f"{len(launched.processes)} agent processes; logs in {folder}/logs")
+            if launched.rejected:
+                typer.echo(
+                    f"{len(launched.rejected)} host replies rejected (not used), the first: "
+                    f"{launched.rejected[0]}"
+                )
     if trace is not None:
         write_bytes_atomic(trace, artifacts.trace)
     m = artifacts.metrics
@@ -79,7 +118,12 @@ def launch(
         + (f", restarted: {', '.join(restarts)}" if restarts else "")
     )
     if not m.success:
+        typer.echo(f"  {artifacts.outcome.reason}")
         raise typer.Exit(code=1)
+
+
+def _say_up(launch: Launch) -> None:
+    typer.echo(f"{len(launch.processes)} agents up in {launch.startup_s:.1f} s; running", err=True)
 
 
 def agent(

@@ -3,58 +3,90 @@
     python -m activeobs.distributed.agent_process --spec SPEC.json --agent knowledge
 
 The spec (written by the launcher, or by hand for an agent on another host) says which scenario,
-scheme and seed, and how to reach the others. The knowledge agent keeps its base in SQLite
-under the spec's store folder, so a restarted process carries on where the last one stopped.
+scheme and seed, and how to reach the others. The process builds only its own agent, and
+journals every call it handles under the spec's store folder; a process started after one was
+killed replays that journal first and so carries on where the last one stopped.
+
+It exits when the runtime says stop, on SIGTERM or SIGINT, or when the launcher that started it
+is gone.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import secrets
+import signal
 import sys
 import threading
 import time
 from pathlib import Path
+from types import FrameType
 
 import msgspec
 
-from activeobs.agents.knowledge import KnowledgeAgent
 from activeobs.core.errors import ActiveObsError
 from activeobs.distributed.spec import LaunchSpec, build_named_agent, transport_config
-from activeobs.knowledge.base import KnowledgeBase
-from activeobs.knowledge.decay import ExponentialDecay
-from activeobs.knowledge.store import KnowledgeStore
-from activeobs.runtime.durable import DurableKnowledgeHost
-from activeobs.runtime.remote import AgentHost
+from activeobs.runtime.durable import CallJournal, durable_host
+from activeobs.runtime.remote import AgentHost, ReplayError
+
+POLL_S = 0.05
+_INCARNATION = re.compile(r"[A-Za-z0-9_-]{1,64}")  # one zenoh key chunk
 
 
 def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
+    """The agent, built alone, behind a host that journals; resumed if the journal has calls."""
     agent = build_named_agent(spec, agent_name)
-    if not isinstance(agent, KnowledgeAgent):
-        return AgentHost(agent)
-    decay = ExponentialDecay.from_scenario(spec.scenario().knowledge)
+    journal = CallJournal(
+        Path(spec.store_dir) / f"{agent_name}.sqlite", run_id=spec.run_id, agent=agent_name
+    )
+    started = time.monotonic()
+    host = durable_host(agent, journal)
+    if host.calls_handled:
+        print(
+            f"{agent_name}: replayed {host.calls_handled} journaled call(s) in "
+            f"{time.monotonic() - started:.3f} s",
+            flush=True,
+        )
+    return host
 
-    def rebuild(kb: KnowledgeBase | None) -> KnowledgeAgent:
-        return agent if kb is None else agent.with_base(kb)
 
-    store = KnowledgeStore(Path(spec.store_dir) / f"{agent_name}.sqlite")
-    return DurableKnowledgeHost.open(rebuild, store, decay)
-
-
-def serve(spec: LaunchSpec, agent_name: str, transport_file: str = "") -> int:
+def serve(
+    spec: LaunchSpec, agent_name: str, transport_file: str = "", incarnation: str = ""
+) -> int:
     from activeobs.transport.hosting import ZenohHostServer, open_session
 
+    done = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        done.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    parent = os.getppid()
+    started = time.monotonic()
+    print(
+        f"{agent_name}: pid {os.getpid()}, incarnation {incarnation or '(none given)'}", flush=True
+    )
     host = make_host(spec, agent_name)
     session = open_session(transport_config(spec, listen=False, transport_file=transport_file))
-    server = ZenohHostServer(session, spec.site, spec.robot, host)
-    parent = os.getppid()
-    done = threading.Event()
+    server = ZenohHostServer(
+        session, spec.site, spec.robot, host, incarnation=incarnation or secrets.token_hex(4)
+    )
+    print(
+        f"{agent_name}: up in {time.monotonic() - started:.2f} s ({time.process_time():.2f} s "
+        "CPU since the process started)",
+        flush=True,
+    )
     try:
-        # Serve until the runtime says stop, or the launcher that started us is gone.
         while not done.is_set():
             if host.stopped or (spec.exit_with_parent and os.getppid() != parent):
                 break
-            time.sleep(0.05)
+            if server.failure:
+                print(f"{agent_name}: cannot go on: {server.failure}", file=sys.stderr)
+                return 1
+            done.wait(POLL_S)
     finally:
         server.close()
         session.close()
@@ -66,16 +98,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spec", required=True, type=Path, help="launch spec (JSON)")
     parser.add_argument("--agent", required=True, help="name of the agent to run")
     parser.add_argument("--transport-config", default="", help="this host's transport config")
+    parser.add_argument(
+        "--incarnation", default="", help="a name for this start of the agent (default: random)"
+    )
     args = parser.parse_args(argv)
+    if args.incarnation and not _INCARNATION.fullmatch(args.incarnation):
+        print(
+            f"--incarnation {args.incarnation!r}: expected letters, digits, '-' or '_'",
+            file=sys.stderr,
+        )
+        return 2
     try:
         spec = msgspec.json.decode(args.spec.read_bytes(), type=LaunchSpec)
     except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
         print(f"{args.spec}: not a launch spec: {exc}", file=sys.stderr)
         return 2
     try:
-        return serve(spec, args.agent, args.transport_config)
-    except ActiveObsError as exc:
-        print(str(exc), file=sys.stderr)
+        return serve(spec, args.agent, args.transport_config, args.incarnation)
+    except (ActiveObsError, ReplayError) as exc:
+        print(f"{args.agent}: {exc}", file=sys.stderr)
         return 2
 
 

@@ -7,8 +7,18 @@ answers with what the agent published meanwhile, which the runtime then queues e
 agent would have queued it in-process. So a distributed run delivers the same messages in the
 same order at the same virtual times as an in-process run of the same seed: the same trace.
 
+Fewer calls: deliveries that only tell the receiver where the robot is (`state_only`: robot
+feedback, every tick; results and state changes of goals the receiver did not send) are not
+sent on their own. The runtime holds them back and sends them with the agent's next call, whose
+host applies them first, in order, at their own times. The agent then sees exactly the sequence
+it would have seen in-process, because nothing else reached it in between. It is only correct
+if such a handler publishes nothing and leaves the agent's tick/idle hints alone; the host
+checks both, and a handler that breaks the rule fails the run naming it.
+
 The channel between the two is pluggable (`HostChannel`): in-process (tests), or a transport
 such as Zenoh. Requests and replies are versioned msgspec values, encoded for every call.
+A host may journal every call it handled (`activeobs.runtime.durable`), so that its successor
+can replay them and carry on.
 """
 
 from __future__ import annotations
@@ -19,11 +29,48 @@ from typing import Protocol
 import msgspec
 
 from activeobs.core.clock import VirtualClock
+from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import Handler, InProcessBus, topic_matches
-from activeobs.runtime.messages import SCHEMA_VERSION, Envelope, Payload, decode_versioned
+from activeobs.runtime.messages import (
+    SCHEMA_VERSION,
+    BridgedResult,
+    Envelope,
+    Payload,
+    SkillStateUpdate,
+    decode_versioned,
+)
+
+# At most this many held-back deliveries per agent before they are sent on their own.
+MAX_DEFERRED = 256
+
+HoldBack = Callable[[Envelope, str], bool]  # (delivery, receiving agent): hold it back?
+
+
+def state_only(envelope: Envelope, agent: str) -> bool:
+    """Whether a delivery to `agent` can only update where it thinks the robot is: robot
+    feedback, and the result or a state change of a goal another agent sent (a SkillClient
+    numbers its goals `<agent>#<n>` and heeds only its own; PoseWatch takes the pose)."""
+    topic = envelope.topic
+    if topic == topics.ROBOT_FEEDBACK:
+        return True
+    payload = envelope.payload
+    if topic == topics.ROBOT_RESULT and isinstance(payload, BridgedResult):
+        return not payload.result.goal_id.startswith(f"{agent}#")
+    if topic == topics.ROBOT_STATE and isinstance(payload, SkillStateUpdate):
+        return not payload.goal_id.startswith(f"{agent}#")
+    return False
+
 
 # --- the protocol -----------------------------------------------------------------------------
+
+
+class Deferred(msgspec.Struct, frozen=True, array_like=True):
+    """A delivery the runtime held back, to be applied before the call that carries it."""
+
+    subscription: int
+    t_s: float
+    envelope: Envelope
 
 
 class HostRequest(msgspec.Struct, frozen=True):
@@ -31,11 +78,12 @@ class HostRequest(msgspec.Struct, frozen=True):
     restarted can tell a repeated call from a new one."""
 
     call_id: int
-    kind: str  # start | deliver | reply | tick | idle | stop
+    kind: str  # start | deliver | reply | tick | idle | sync | stop
     t_s: float
     envelope: Envelope | None = None
     subscription: int = -1  # deliver: which of the agent's subscriptions matched
     reply_key: int = -1  # reply: which of the agent's requests this answers
+    deferred: tuple[Deferred, ...] = ()  # applied first, in order (sync: nothing else)
     schema_version: int = SCHEMA_VERSION
 
 
@@ -54,7 +102,7 @@ class HostReply(msgspec.Struct, frozen=True):
     subscriptions: tuple[str, ...] = ()  # start: the agent's subscription patterns, in order
     hooks: tuple[str, ...] = ()  # start: which of on_tick / on_idle the agent overrides
     outbox: tuple[OutItem, ...] = ()
-    error: str = ""  # the agent raised: what, and on which call
+    error: str = ""  # the agent raised, or the call was refused: what, and on which call
     # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle.
     tick_at_s: float | None = None
     wants_idle: bool = True
@@ -85,7 +133,11 @@ def decode_reply(data: bytes) -> HostReply:
 
 
 class RemoteAgentError(RuntimeError):
-    """An agent raised in its own process; the run stops, naming it."""
+    """An agent raised in its own process, or refused a call; the run stops, naming it."""
+
+
+class DeferralError(RuntimeError):
+    """A held-back (state-only) delivery made the agent publish or change its hints."""
 
 
 # --- the host side ----------------------------------------------------------------------------
@@ -119,44 +171,81 @@ class _CapturingBus:
         self.outbox.append(OutItem("reply", request.reply_to, payload))
 
 
-class AgentHost:
-    """Runs one agent for a remote runtime. `handle` is called once per request, in order."""
+class CallJournal(Protocol):
+    """Where a host records the calls it handled (see `activeobs.runtime.durable`)."""
 
-    def __init__(self, agent: Agent) -> None:
+    def append(self, call_id: int, request: bytes, reply: bytes) -> None:
+        """Record one call; must be durable when it returns (before the reply leaves)."""
+        ...
+
+
+class AgentHost:
+    """Runs one agent for a remote runtime. `handle_bytes` is called once per request, in order
+    of `call_id`; a repeat of the last call gets the same reply without running again."""
+
+    def __init__(self, agent: Agent, journal: CallJournal | None = None) -> None:
         self.agent = agent
         self._clock = VirtualClock()
         self._bus = _CapturingBus()
         agent.attach(self._bus, self._clock)
         self._last: tuple[int, bytes] | None = None
+        self._next_call = 1
+        self._journal = journal
         self.stopped = False
+
+    @property
+    def calls_handled(self) -> int:
+        return self._next_call - 1
 
     def handle_bytes(self, data: bytes) -> bytes:
         request = decode_request(data)
         if self._last is not None and self._last[0] == request.call_id:
             return self._last[1]  # the runtime repeated a call whose reply it did not get
+        if request.call_id != self._next_call:
+            # Not journaled and not run: this host lacks the calls before (no journal?).
+            return encode_reply(
+                HostReply(
+                    request.call_id,
+                    self.agent.name,
+                    error=f"call {request.call_id} ({request.kind}) is out of order: this host "
+                    f"has handled {self.calls_handled} call(s) and expects call {self._next_call}",
+                )
+            )
         reply = encode_reply(self.handle(request))
-        self._last = (request.call_id, reply)
-        self.checkpoint(request, reply)
+        if self._journal is not None:
+            self._journal.append(request.call_id, data, reply)
+        self._record(request.call_id, reply)
         return reply
 
-    def checkpoint(self, request: HostRequest, reply: bytes) -> None:
-        """Called after each call, before its reply leaves: a durable host saves its state."""
+    def replay(self, call_id: int, request: bytes, reply: bytes) -> None:
+        """Run a call its predecessor handled, discarding what the agent publishes: handlers
+        are deterministic, so the agent ends in the predecessor's state. A different reply
+        means they are not, and the successor cannot stand in for it."""
+        if call_id != self._next_call:
+            raise ReplayError(
+                f"agent {self.agent.name!r}: the journal jumps from call {self.calls_handled} "
+                f"to {call_id}"
+            )
+        again = encode_reply(self.handle(decode_request(request)))
+        if again != reply:
+            raise ReplayError(
+                f"agent {self.agent.name!r}: replaying call {call_id} gave another reply than "
+                "the journaled one: its handlers are not deterministic"
+            )
+        self._record(call_id, reply)
 
-    def resume(self, call_id: int, reply: bytes, t_s: float) -> None:
-        """Take over from a previous incarnation that answered `call_id` with `reply`: the agent
-        subscribes again, but what its start would publish was published long ago."""
-        self._clock.advance_to(t_s)
-        self._bus.outbox = []
-        self.agent.start()
-        self._bus.outbox = []
+    def _record(self, call_id: int, reply: bytes) -> None:
         self._last = (call_id, reply)
+        self._next_call = call_id + 1
 
     def handle(self, request: HostRequest) -> HostReply:
-        if request.t_s > self._clock.now_s():
-            self._clock.advance_to(request.t_s)
         bus = self._bus
         bus.outbox = []
         try:
+            for item in request.deferred:
+                self._apply_deferred(item)
+            if request.t_s > self._clock.now_s():
+                self._clock.advance_to(request.t_s)
             self._dispatch(request)
         except Exception as exc:
             what = request.envelope.topic if request.envelope is not None else request.kind
@@ -191,6 +280,23 @@ class AgentHost:
             wake_at_s=wake_at_s,
         )
 
+    def _hints(self) -> tuple[float | None, bool, float | None]:
+        agent = self.agent
+        return agent.next_tick_s(), agent.wants_idle(), agent.wake_at_s()
+
+    def _apply_deferred(self, item: Deferred) -> None:
+        if item.t_s > self._clock.now_s():
+            self._clock.advance_to(item.t_s)
+        before = self._hints()
+        self._bus.handlers[item.subscription](item.envelope)
+        # The runtime skipped calls on the strength of hints it had before this delivery.
+        if self._bus.outbox or self._hints() != before:
+            did = "published" if self._bus.outbox else "changed its tick/idle hints"
+            raise DeferralError(
+                f"it {did} on {item.envelope.topic!r} from {item.envelope.sender!r} at "
+                f"t={item.t_s:.2f}s, a topic the runtime holds back as state-only"
+            )
+
     def _dispatch(self, request: HostRequest) -> None:
         kind = request.kind
         if kind == "start":
@@ -205,6 +311,8 @@ class AgentHost:
             self.agent.tick(request.t_s)
         elif kind == "idle":
             self.agent.idle(request.t_s)
+        elif kind == "sync":
+            pass  # only the deferred deliveries
         elif kind == "stop":
             self.agent.stop()
             self.stopped = True
@@ -212,21 +320,33 @@ class AgentHost:
             raise ValueError(f"unknown host request kind {kind!r}")
 
 
+class ReplayError(RuntimeError):
+    """A successor host could not rebuild its predecessor's state from the journal."""
+
+
 # --- the runtime side -------------------------------------------------------------------------
 
 
-Waiter = Callable[[], bytes]
+Waiter = Callable[[], HostReply]
 
 
 class HostChannel(Protocol):
-    def call(self, data: bytes) -> bytes:
-        """Send an encoded HostRequest, return the encoded HostReply."""
+    def begin(self, request: HostRequest) -> Waiter:
+        """Send a request now and return what waits for its reply, so that calls to
+        different hosts can be under way at once. The reply answers this very call (its
+        call_id and agent are checked by the channel)."""
         ...
 
-    def begin(self, data: bytes) -> Waiter:
-        """Send a request now and return what waits for its reply, so that calls to
-        different hosts can be under way at once."""
-        ...
+
+def check_reply(reply: HostReply, request: HostRequest, agent: str) -> str:
+    """Why `reply` cannot be the answer of `agent` to `request` ("" if it can)."""
+    if reply.agent != agent:
+        return f"a reply from {reply.agent!r}"
+    if reply.call_id != request.call_id:
+        # Also for error replies: a host that could not read the call answers call -1.
+        detail = f" ({reply.error})" if reply.error else ""
+        return f"the reply to call {reply.call_id}, not to call {request.call_id}{detail}"
+    return ""
 
 
 class LocalChannel:
@@ -235,11 +355,11 @@ class LocalChannel:
     def __init__(self, host: AgentHost) -> None:
         self._host = host
 
-    def call(self, data: bytes) -> bytes:
-        return self._host.handle_bytes(data)
-
-    def begin(self, data: bytes) -> Waiter:
-        reply = self._host.handle_bytes(data)
+    def begin(self, request: HostRequest) -> Waiter:
+        reply = decode_reply(self._host.handle_bytes(encode_request(request)))
+        wrong = check_reply(reply, request, self._host.agent.name)
+        if wrong:
+            raise RemoteAgentError(f"agent {self._host.agent.name!r} sent {wrong}")
         return lambda: reply
 
 
@@ -247,23 +367,40 @@ class _Forward:
     """The handler of one of a remote agent's subscriptions. The bus may `begin` it for
     several agents at once and finish them in subscription order (see InProcessBus)."""
 
-    def __init__(self, agent: RemoteAgent, kind: str, **fields: int) -> None:
+    def __init__(self, agent: RemoteAgent, index: int) -> None:
         self._agent = agent
-        self._kind = kind
-        self._fields = fields
+        self._index = index
 
     def __call__(self, envelope: Envelope) -> None:
         self.begin(envelope)()
 
     def begin(self, envelope: Envelope) -> Callable[[], None]:
-        waiter = self._agent._begin(self._kind, envelope=envelope, **self._fields)
-        return lambda: self._agent._apply(waiter())
+        agent = self._agent
+        if agent.hold_back is not None and agent.hold_back(envelope, agent.name):
+            agent._defer(Deferred(self._index, agent.now_s(), envelope))
+            return _nothing
+        waiter = agent._begin("deliver", envelope=envelope, subscription=self._index)
+        return lambda: agent._apply(waiter())
+
+
+def _nothing() -> None:
+    pass
 
 
 class RemoteAgent(Agent):
-    """Stands in, inside the runtime, for an agent that runs in an `AgentHost`."""
+    """Stands in, inside the runtime, for an agent that runs in an `AgentHost`.
 
-    def __init__(self, name: str, channel: HostChannel) -> None:
+    Deliveries for which `hold_back(envelope, name)` holds are held back and sent with the next
+    call (see the module docstring); at most `max_deferred` wait at a time."""
+
+    def __init__(
+        self,
+        name: str,
+        channel: HostChannel,
+        *,
+        hold_back: HoldBack | None = None,
+        max_deferred: int = MAX_DEFERRED,
+    ) -> None:
         super().__init__(name)
         self._channel = channel
         self._calls = 0
@@ -272,7 +409,11 @@ class RemoteAgent(Agent):
         self._wants_idle = True
         self._waiting_for = ""
         self._wake_at_s: float | None = None
+        self._deferred: list[Deferred] = []
+        self._max_deferred = max_deferred
+        self.hold_back = hold_back
         self.calls_made = 0
+        self.deliveries_deferred = 0
 
     def _call(self, kind: str, **fields: object) -> HostReply:
         return self._begin(kind, **fields)()
@@ -280,17 +421,14 @@ class RemoteAgent(Agent):
     def _begin(self, kind: str, **fields: object) -> Callable[[], HostReply]:
         self._calls += 1
         self.calls_made += 1
-        request = HostRequest(self._calls, kind, self.now_s(), **fields)  # type: ignore[arg-type]
-        waiter = self._channel.begin(encode_request(request))
+        deferred, self._deferred = tuple(self._deferred), []
+        request = HostRequest(self._calls, kind, self.now_s(), deferred=deferred, **fields)  # type: ignore[arg-type]
+        waiter = self._channel.begin(request)
 
         def finish() -> HostReply:
-            reply = decode_reply(waiter())
+            reply = waiter()
             if reply.error:
                 raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
-            if reply.call_id != request.call_id:
-                raise RemoteAgentError(
-                    f"agent {self.name!r} answered call {reply.call_id}, expected {request.call_id}"
-                )
             self._tick_at_s = reply.tick_at_s
             self._wants_idle = reply.wants_idle
             self._waiting_for = reply.waiting_for
@@ -298,6 +436,17 @@ class RemoteAgent(Agent):
             return reply
 
         return finish
+
+    def _defer(self, item: Deferred) -> None:
+        self._deferred.append(item)
+        self.deliveries_deferred += 1
+        if len(self._deferred) >= self._max_deferred:
+            self._sync()
+
+    def _sync(self) -> None:
+        """Send the held-back deliveries now."""
+        if self._deferred:
+            self._apply(self._call("sync"))
 
     def _apply(self, reply: HostReply) -> None:
         bus = self.bus
@@ -324,14 +473,11 @@ class RemoteAgent(Agent):
 
         return forward
 
-    def _deliver_to(self, index: int) -> Handler:
-        return _Forward(self, "deliver", subscription=index)
-
     def start(self) -> None:
         reply = self._call("start")
         self._hooks = frozenset(reply.hooks)
         for index, pattern in enumerate(reply.subscriptions):
-            self.subscribe(pattern, self._deliver_to(index))
+            self.subscribe(pattern, _Forward(self, index))
         self._apply(reply)
 
     # An agent without a tick or idle hook does nothing there: no call is needed.
@@ -353,7 +499,7 @@ class RemoteAgent(Agent):
 
     def _begin_hook(self, hook: str, kind: str) -> Callable[[], None] | None:
         if hook not in self._hooks:
-            return lambda: None
+            return _nothing
         # The agent said, in its last reply, that this call would do nothing.
         wake = self._wake_at_s
         if (
@@ -362,14 +508,15 @@ class RemoteAgent(Agent):
             and self.now_s() < self._tick_at_s
             and (wake is None or self.now_s() < wake)
         ):
-            return lambda: None
+            return _nothing
         if hook == "on_idle" and not self._wants_idle:
-            return lambda: None
+            return _nothing
         waiter = self._begin(kind)
         return lambda: self._apply(waiter())
 
     def waiting_for(self) -> str:
-        return self._waiting_for  # as of its last call
+        self._sync()  # its words must reflect every delivery, held back or not
+        return self._waiting_for
 
     def wake_at_s(self) -> float | None:
         return self._wake_at_s
@@ -378,19 +525,34 @@ class RemoteAgent(Agent):
         self._apply(self._call("stop"))
 
 
-def hosted(agents: list[Agent], keep_local: Callable[[Agent], bool]) -> list[Agent]:
+def hosted(
+    agents: list[Agent],
+    keep_local: Callable[[Agent], bool],
+    *,
+    hold_back: HoldBack | None = state_only,
+) -> list[Agent]:
     """Replace every agent but those kept local with a RemoteAgent on an in-process host."""
-    return [a if keep_local(a) else RemoteAgent(a.name, LocalChannel(AgentHost(a))) for a in agents]
+    return [
+        a if keep_local(a) else RemoteAgent(a.name, LocalChannel(AgentHost(a)), hold_back=hold_back)
+        for a in agents
+    ]
 
 
 __all__ = [
     "AgentHost",
+    "CallJournal",
+    "DeferralError",
+    "Deferred",
+    "HoldBack",
     "HostChannel",
     "HostReply",
     "HostRequest",
     "LocalChannel",
     "RemoteAgent",
     "RemoteAgentError",
+    "ReplayError",
+    "check_reply",
     "hosted",
+    "state_only",
     "topic_matches",
 ]

@@ -1,134 +1,276 @@
 """Agent hosts over Zenoh: the lockstep calls of `activeobs.runtime.remote` as queries.
 
-An agent's process declares a queryable on `activeobs/<site>/<robot>/host/<agent>` and answers
-each call with the agent's reply; the runtime's process sends each call as a query and waits for
-the one reply. Calls are sequential, so a host never runs two at once.
+    activeobs/<site>/<robot>/host/<agent>                the host's queryable: one query per call
+    activeobs/<site>/<robot>/host/<agent>/<incarnation>  its liveliness token
+
+Every start of an agent's process is an *incarnation*, named by whoever starts it (the launcher
+numbers them; `activeobs agent` picks a random name). The token names the incarnation, and so
+does every reply (as its zenoh attachment): the runtime knows which process answered, and a
+token that disappears says which process is gone, never just "an agent named X". (A late
+DELETE of a killed predecessor's token once passed for its successor's death.)
+
+The runtime queries every matching queryable and takes the first reply that decodes, answers
+this very call and comes from an acceptable incarnation; other replies are rejected (counted
+and reported, not used). No acceptable reply (the host died, timed out, or only sent garbage)
+is a `HostFailedError`: the caller restarts the host and repeats the call.
 """
 
 from __future__ import annotations
 
-import logging
+import queue
 import threading
+import time
 from collections.abc import Callable
 
 import zenoh
 
 from activeobs.runtime.messages import MessageError
-from activeobs.runtime.remote import AgentHost, HostReply, encode_reply
+from activeobs.runtime.remote import (
+    AgentHost,
+    HostReply,
+    HostRequest,
+    check_reply,
+    decode_reply,
+    encode_reply,
+)
 from activeobs.transport.config import TransportConfig
 
-_LOG = logging.getLogger(__name__)
-
 HOST = "host"
-ALIVE = "alive"
+POLL_S = 0.05  # how often a waiting call looks at whether its host is still there
+RESEND_PAUSE_S = 0.01  # before sending again a query that found no host to go to
 
 
 def host_key(site: str, robot: str, agent: str) -> str:
     return f"activeobs/{site}/{robot}/{HOST}/{agent}"
 
 
-def alive_key(site: str, robot: str, agent: str) -> str:
-    return f"activeobs/{site}/{robot}/{ALIVE}/{agent}"
+def token_key(site: str, robot: str, agent: str, incarnation: str) -> str:
+    return f"{host_key(site, robot, agent)}/{incarnation}"
 
 
-class HostUnavailableError(RuntimeError):
-    """No reply from an agent's host within the timeout: the process is gone or cut off."""
+class HostFailedError(Exception):
+    """The host did not answer this call acceptably: restart it (or wait for it) and repeat."""
 
 
 class ZenohHostServer:
-    """Serves one AgentHost on its key, and announces the agent's liveliness."""
+    """Serves one AgentHost on its key, and announces this incarnation's liveliness.
+
+    If the host cannot handle a call (its journal cannot be written), it answers with a zenoh
+    error and sets `failure`: the process must exit, since the agent may have moved past what
+    the journal says; its successor replays the journal."""
 
     def __init__(
-        self,
-        session: zenoh.Session,
-        site: str,
-        robot: str,
-        host: AgentHost,
-        *,
-        on_stop: Callable[[], None] | None = None,
+        self, session: zenoh.Session, site: str, robot: str, host: AgentHost, *, incarnation: str
     ) -> None:
         self._host = host
         self._lock = threading.Lock()
-        self._on_stop = on_stop
+        self._attachment = incarnation.encode()
+        self.failure = ""
         name = host.agent.name
-        self._queryable = session.declare_queryable(host_key(site, robot, name), self._answer)
-        self._token = session.liveliness().declare_token(alive_key(site, robot, name))
+        self._queryable = session.declare_queryable(
+            host_key(site, robot, name), self._answer, complete=True
+        )
+        self._token = session.liveliness().declare_token(token_key(site, robot, name, incarnation))
 
     def _answer(self, query: zenoh.Query) -> None:
         payload = query.payload
         data = b"" if payload is None else payload.to_bytes()
-        try:
-            with self._lock:
+        with self._lock:
+            if self.failure:
+                query.reply_err(f"host failed: {self.failure}")
+                return
+            try:
                 reply = self._host.handle_bytes(data)
-        except MessageError as exc:
-            # Malformed or from another version: say so to the caller, keep serving.
-            _LOG.error("rejected a call on %s: %s", query.key_expr, exc)
-            reply = encode_reply(
-                HostReply(-1, self._host.agent.name, error=f"rejected by the host: {exc}")
-            )
-        query.reply(query.key_expr, reply)
+            except MessageError as exc:
+                # Not a call we can read (another version, garbage): say so, keep serving.
+                reply = encode_reply(
+                    HostReply(-1, self._host.agent.name, error=f"rejected by the host: {exc}")
+                )
+            except Exception as exc:
+                self.failure = f"{type(exc).__name__}: {exc}"
+                query.reply_err(f"host failed: {self.failure}")
+                return
+        query.reply(query.key_expr, reply, attachment=self._attachment)
 
     def close(self) -> None:
         self._token.undeclare()
         self._queryable.undeclare()
 
 
-class ZenohHostChannel:
-    """The runtime's side: one query per call, the reply's bytes back."""
+_DONE = object()  # the query's last reply has come
+
+
+class PendingCall:
+    """One call under way: a query to every host on the agent's key."""
 
     def __init__(
-        self, session: zenoh.Session, site: str, robot: str, agent: str, *, timeout_s: float
+        self, session: zenoh.Session, key: str | zenoh.KeyExpr, data: bytes, timeout_s: float
     ) -> None:
+        self._replies: queue.SimpleQueue[object] = queue.SimpleQueue()
         self._session = session
-        self._key = host_key(site, robot, agent)
+        self._data = data
         self._timeout_s = timeout_s
-        self.agent = agent
+        self._deadline = time.monotonic() + timeout_s
+        self._key = key
+        self.resent = 0
+        self._send()
 
-    def call(self, data: bytes) -> bytes:
-        return self.begin(data)()
-
-    def begin(self, data: bytes) -> Callable[[], bytes]:
-        """Send the query now; the returned function waits for its reply."""
-        replies = self._session.get(self._key, payload=data, timeout=self._timeout_s)
-        return lambda: self._first(replies)
-
-    def _first(self, replies: zenoh.Handler[zenoh.Reply]) -> bytes:
-        for reply in replies:
-            if reply.ok is not None:
-                return bytes(reply.ok.payload.to_bytes())
-            raise HostUnavailableError(f"agent {self.agent!r} answered with an error: {reply.err}")
-        raise HostUnavailableError(
-            f"agent {self.agent!r} did not answer on {self._key} within {self._timeout_s:.1f} s"
+    def _send(self) -> None:
+        # Called on zenoh's thread (indirect=False: no extra thread per reply); only enqueues.
+        handler = zenoh.handlers.Callback(
+            self._replies.put, lambda: self._replies.put(_DONE), indirect=False
+        )
+        self._session.get(
+            self._key,
+            handler,
+            payload=self._data,
+            target=zenoh.QueryTarget.ALL,
+            consolidation=zenoh.ConsolidationMode.NONE,
+            timeout=max(0.001, self._deadline - time.monotonic()),
         )
 
+    def wait(
+        self,
+        request: HostRequest,
+        agent: str,
+        *,
+        accept: Callable[[str], str],
+        gone: Callable[[], str],
+        rejected: Callable[[str], None],
+        tamper: Callable[[bytes], bytes] | None = None,
+    ) -> tuple[HostReply, str]:
+        """The first acceptable reply and the incarnation that sent it. `accept(incarnation)`
+        says why a replier is not acceptable ("" if it is); `gone()` why the host cannot
+        answer any more (its process died: "" while it may); other replies go to `rejected`.
+        Raises HostFailedError. Waits in short slices, so that Ctrl-C is never held up.
 
-def alive_agents(session: zenoh.Session, site: str, robot: str, timeout_s: float) -> set[str]:
-    """The agents whose liveliness tokens are visible now."""
-    prefix = f"activeobs/{site}/{robot}/{ALIVE}/"
-    names: set[str] = set()
-    for reply in session.liveliness().get(prefix + "*", timeout=timeout_s):
-        if reply.ok is not None:
-            names.add(str(reply.ok.key_expr).removeprefix(prefix))
-    return names
+        A query that ends without any reply while the host is there (its token is known, its
+        process runs) found no route to it yet: a declaration still under way, as just after a
+        start. It is sent again, after RESEND_PAUSE_S, until the call's timeout."""
+        problems: list[str] = []
+        replies = 0
+        while True:
+            remaining = self._deadline - time.monotonic()
+            try:
+                item = self._replies.get(timeout=max(0.0, min(POLL_S, remaining)))
+            except queue.Empty:
+                reason = gone()
+                if reason:
+                    raise HostFailedError(reason) from None
+                if remaining <= 0:
+                    raise HostFailedError(
+                        _with(f"no reply on {self._key} within {self._timeout_s:.1f} s", problems)
+                    ) from None
+                continue
+            if item is _DONE:
+                reason = gone()
+                if replies == 0 and not reason and time.monotonic() < self._deadline:
+                    time.sleep(RESEND_PAUSE_S)
+                    self.resent += 1
+                    self._send()
+                    continue
+                raise HostFailedError(
+                    _with(
+                        f"no acceptable reply on {self._key}",
+                        [*problems, reason] if reason else problems,
+                    )
+                )
+            assert isinstance(item, zenoh.Reply)
+            replies += 1
+            problem = self._problem(item, request, agent, accept, tamper)
+            if isinstance(problem, tuple):
+                return problem
+            problems.append(problem)
+            rejected(f"call {request.call_id} to {agent}: {problem}")
+
+    @staticmethod
+    def _problem(
+        item: zenoh.Reply,
+        request: HostRequest,
+        agent: str,
+        accept: Callable[[str], str],
+        tamper: Callable[[bytes], bytes] | None,
+    ) -> tuple[HostReply, str] | str:
+        if item.err is not None:
+            return f"an error reply: {item.err.payload.to_bytes().decode(errors='replace')}"
+        sample = item.ok
+        assert sample is not None
+        attachment = sample.attachment
+        incarnation = "" if attachment is None else attachment.to_bytes().decode(errors="replace")
+        refused = accept(incarnation)
+        if refused:
+            return refused
+        data = sample.payload.to_bytes()
+        if tamper is not None:
+            data = tamper(data)
+        try:
+            reply = decode_reply(data)
+        except MessageError as exc:
+            return f"incarnation {incarnation!r} sent a reply that does not decode: {exc}"
+        wrong = check_reply(reply, request, agent)
+        if wrong:
+            return f"incarnation {incarnation!r} sent {wrong}"
+        return reply, incarnation
+
+
+def _with(what: str, problems: list[str]) -> str:
+    return f"{what} ({'; '.join(problems)})" if problems else what
+
+
+class HostWatch:
+    """The incarnations of every agent's host alive now, from their liveliness tokens."""
+
+    def __init__(self, session: zenoh.Session, site: str, robot: str) -> None:
+        self._prefix = f"{host_key(site, robot, '')}"
+        self._alive: dict[str, set[str]] = {}
+        self.seen: dict[str, list[str]] = {}  # every incarnation ever announced, in order
+        self.seen_at: dict[tuple[str, str], float] = {}  # (agent, incarnation): monotonic time
+        self.ignored: list[str] = []  # tokens under the prefix that name no incarnation
+        self._changed = threading.Condition()
+        self._subscriber = session.liveliness().declare_subscriber(
+            self._prefix + "*/*", self._on_sample, history=True
+        )
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        agent, _, incarnation = key.removeprefix(self._prefix).partition("/")
+        with self._changed:
+            if not agent or not incarnation:
+                self.ignored.append(key)
+                return
+            alive = self._alive.setdefault(agent, set())
+            if sample.kind == zenoh.SampleKind.PUT:
+                alive.add(incarnation)
+                self.seen.setdefault(agent, []).append(incarnation)
+                self.seen_at.setdefault((agent, incarnation), time.monotonic())
+            else:
+                alive.discard(incarnation)
+            self._changed.notify_all()
+
+    def alive(self, agent: str) -> frozenset[str]:
+        with self._changed:
+            return frozenset(self._alive.get(agent, ()))
+
+    def wait(
+        self, ready: Callable[[], bool], *, timeout_s: float, abort: Callable[[], str]
+    ) -> bool:
+        """Until `ready()` (True), or `timeout_s` (False); `abort()` naming a reason raises
+        HostFailedError. Waits in short slices, so that Ctrl-C is never held up."""
+        deadline = time.monotonic() + timeout_s
+        with self._changed:
+            while not ready():
+                reason = abort()
+                if reason:
+                    raise HostFailedError(reason)
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return False
+                self._changed.wait(min(POLL_S, remaining))
+            return True
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
 
 
 def open_session(config: TransportConfig) -> zenoh.Session:
     return zenoh.open(config.to_zenoh())
-
-
-class LivelinessWatch:
-    """Calls `on_gone(agent)` when an agent's liveliness token disappears."""
-
-    def __init__(
-        self, session: zenoh.Session, site: str, robot: str, on_gone: Callable[[str], None]
-    ) -> None:
-        prefix = f"activeobs/{site}/{robot}/{ALIVE}/"
-
-        def changed(sample: zenoh.Sample) -> None:
-            if sample.kind == zenoh.SampleKind.DELETE:
-                on_gone(str(sample.key_expr).removeprefix(prefix))
-
-        self._subscriber = session.liveliness().declare_subscriber(prefix + "*", changed)
-
-    def close(self) -> None:
-        self._subscriber.undeclare()

@@ -6,21 +6,41 @@ import pytest
 
 from activeobs.core.clock import VirtualClock
 from activeobs.experiments.run import RunContext, run_scenario
+from activeobs.robot.skills import SkillFeedback
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
 from activeobs.runtime.messages import MessageError, ScheduleRelease
 from activeobs.runtime.remote import (
     AgentHost,
+    HoldBack,
+    HostReply,
     HostRequest,
     LocalChannel,
     RemoteAgent,
     RemoteAgentError,
+    decode_reply,
     decode_request,
     encode_request,
     hosted,
+    state_only,
 )
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
+
+
+def _run_hosted(
+    scenario: Scenario, scheme: str, context: RunContext, hold_back: HoldBack | None
+) -> tuple[bytes, list[RemoteAgent]]:
+    remotes: list[RemoteAgent] = []
+
+    def host(agents: list[Agent]) -> list[Agent]:
+        out = hosted(agents, lambda a: isinstance(a, SkillServer), hold_back=hold_back)
+        remotes.extend(a for a in out if isinstance(a, RemoteAgent))
+        return out
+
+    run = run_scenario(scenario, scheme, context=context, host=host)
+    assert run.metrics.success
+    return run.trace, remotes
 
 
 @pytest.mark.parametrize("scheme", ["active", "reactive"])
@@ -37,36 +57,171 @@ def test_hosted_agents_give_the_same_trace(library_scenario: Scenario, scheme: s
     assert remote.metrics == local.metrics
 
 
+@pytest.mark.parametrize("scheme", ["active", "reactive", "accompanying"])
+def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
+    library_scenario: Scenario, scheme: str
+) -> None:
+    context = RunContext.for_scenario(library_scenario)
+    local = run_scenario(library_scenario, scheme, context=context).trace
+    every, one_by_one = _run_hosted(library_scenario, scheme, context, None)
+    batched, held = _run_hosted(library_scenario, scheme, context, state_only)
+    assert every == batched == local
+    feedback_receivers = [a for a in held if a.deliveries_deferred]
+    assert len(feedback_receivers) >= 2  # the robot's pose is watched by several agents
+    calls_before = sum(a.calls_made for a in one_by_one)
+    calls_after = sum(a.calls_made for a in held)
+    # Every held-back delivery rode on a call the agent got anyway.
+    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held)
+
+
 class _Echo(Agent):
     def on_start(self) -> None:
         self.subscribe("ping", lambda e: self.publish("pong", e.payload))
         self.subscribe("boom", lambda e: 1 / 0)
 
 
-def _wired() -> tuple[InProcessBus, RemoteAgent, list[str]]:
+def _wired(agent: Agent) -> tuple[InProcessBus, RemoteAgent]:
     clock = VirtualClock()
     bus = InProcessBus(clock)
-    seen: list[str] = []
-    bus.subscribe("pong", lambda e: seen.append(e.sender), subscriber="test")
-    remote = RemoteAgent("echo", LocalChannel(AgentHost(_Echo("echo"))))
+    remote = RemoteAgent(agent.name, LocalChannel(AgentHost(agent)))
     remote.attach(bus, clock)
     remote.start()
     bus.dispatch()
-    return bus, remote, seen
+    return bus, remote
+
+
+def _feedback(t_s: float) -> SkillFeedback:
+    from activeobs.world.pose import Pose2D
+
+    return SkillFeedback("g", t_s, Pose2D(t_s, 0.0, 0.0), t_s, t_s)
 
 
 def test_a_hosted_agent_publishes_under_its_own_name() -> None:
-    bus, _, seen = _wired()
+    bus, _ = _wired(_Echo("echo"))
+    seen: list[str] = []
+    bus.subscribe("pong", lambda e: seen.append(e.sender), subscriber="test")
     bus.publish("ping", ScheduleRelease("r", 0.0), sender="test")
     bus.dispatch()
     assert seen == ["echo"]
 
 
 def test_an_exception_in_a_hosted_agent_names_it() -> None:
-    bus, _, _ = _wired()
+    bus, _ = _wired(_Echo("echo"))
     bus.publish("boom", ScheduleRelease("r", 0.0), sender="test")
     with pytest.raises(Exception, match=r"echo.*ZeroDivisionError"):
         bus.dispatch()
+
+
+class _PoseKeeper(Agent):
+    """Keeps the last feedback time; says it in waiting_for; publishes on ping."""
+
+    def __init__(self, name: str, *, loud: bool = False, hinting: bool = False) -> None:
+        super().__init__(name)
+        self.seen: list[float] = []
+        self._loud = loud
+        self._hinting = hinting
+
+    def on_start(self) -> None:
+        self.subscribe("robot/feedback", self._on_feedback)
+        self.subscribe("ping", lambda e: self.publish("pong", ScheduleRelease(str(self.seen), 0)))
+
+    def _on_feedback(self, envelope: object) -> None:
+        self.seen.append(self.now_s())
+        if self._loud:
+            self.publish("pong", ScheduleRelease("feedback", self.now_s()))
+
+    def wants_idle(self) -> bool:
+        return not (self._hinting and self.seen)
+
+    def waiting_for(self) -> str:
+        return f"{len(self.seen)} feedback seen"
+
+
+def _publish_feedback(bus: InProcessBus, clock: VirtualClock, times: list[float]) -> None:
+    from activeobs.robot.skills import NavigateGoal
+    from activeobs.runtime.messages import BridgedFeedback
+
+    for t in times:
+        clock.advance_to(t)
+        goal = NavigateGoal(pose=_feedback(t).pose)
+        bus.publish("robot/feedback", BridgedFeedback(_feedback(t), goal), sender="robot")
+        bus.dispatch()
+
+
+def _wired_keeper(
+    agent: _PoseKeeper, **kwargs: int
+) -> tuple[InProcessBus, VirtualClock, RemoteAgent]:
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    host = AgentHost(agent)
+    remote = RemoteAgent(agent.name, LocalChannel(host), hold_back=state_only, **kwargs)
+    remote.attach(bus, clock)
+    remote.start()
+    bus.dispatch()
+    return bus, clock, remote
+
+
+def test_held_back_deliveries_reach_the_agent_at_their_own_times_before_its_next_call() -> None:
+    keeper = _PoseKeeper("keeper")
+    bus, clock, remote = _wired_keeper(keeper)
+    _publish_feedback(bus, clock, [0.5, 1.0, 1.5])
+    assert keeper.seen == []  # held back: no call yet
+    assert remote.calls_made == 1  # start
+    pongs: list[str] = []
+    bus.subscribe("pong", lambda e: pongs.append(e.payload.request_id), subscriber="test")  # type: ignore[union-attr]
+    clock.advance_to(2.0)
+    bus.publish("ping", ScheduleRelease("r", 2.0), sender="test")
+    bus.dispatch()
+    assert keeper.seen == [0.5, 1.0, 1.5]  # each at the time it was delivered
+    assert pongs == ["[0.5, 1.0, 1.5]"]  # and before the call that carried them
+    assert remote.calls_made == 2
+
+
+def test_the_words_of_an_agent_include_its_held_back_deliveries() -> None:
+    keeper = _PoseKeeper("keeper")
+    bus, clock, remote = _wired_keeper(keeper)
+    _publish_feedback(bus, clock, [0.5, 1.0])
+    assert remote.waiting_for() == "2 feedback seen"
+
+
+def test_held_back_deliveries_are_sent_once_too_many_wait() -> None:
+    keeper = _PoseKeeper("keeper")
+    bus, clock, remote = _wired_keeper(keeper, max_deferred=3)
+    _publish_feedback(bus, clock, [0.5, 1.0, 1.5, 2.0])
+    assert keeper.seen == [0.5, 1.0, 1.5]
+    assert remote.calls_made == 2  # start, and one sync for three
+
+
+@pytest.mark.parametrize(
+    ("keeper", "what"),
+    [
+        (_PoseKeeper("loud", loud=True), "published"),
+        (_PoseKeeper("hinting", hinting=True), "changed its tick/idle hints"),
+    ],
+)
+def test_a_held_back_delivery_that_is_not_state_only_fails_the_run(
+    keeper: _PoseKeeper, what: str
+) -> None:
+    bus, clock, remote = _wired_keeper(keeper)
+    _publish_feedback(bus, clock, [0.5])
+    with pytest.raises(RemoteAgentError, match=rf"{keeper.name}.*DeferralError: it {what}"):
+        remote.stop()
+
+
+def test_only_news_of_the_robot_that_cannot_matter_to_the_receiver_is_held_back() -> None:
+    from activeobs.robot.skills import NavigateGoal, SkillResult, SkillState
+    from activeobs.runtime.messages import BridgedResult, Envelope, SkillStateUpdate
+
+    def envelope(topic: str, payload: object) -> Envelope:
+        return Envelope(topic, "robot", 1, 0.0, payload, "")  # type: ignore[arg-type]
+
+    pose = _feedback(1.0).pose
+    result = SkillResult("fetch#3", 1.0, SkillState.SUCCEEDED, "", pose, 1.0, 1.0)
+    done = envelope("robot/result", BridgedResult(result, NavigateGoal(pose=pose)))
+    moved = envelope("robot/state", SkillStateUpdate("fetch#3", SkillState.SUSPENDED, 1.0))
+    assert not state_only(done, "fetch") and not state_only(moved, "fetch")  # its own goal
+    assert state_only(done, "fetch_more") and state_only(moved, "scheduler")  # another's
+    assert not state_only(envelope("knowledge/delta", ScheduleRelease("r", 0.0)), "fetch")
 
 
 def test_a_repeated_call_gets_the_same_reply_without_running_twice() -> None:
@@ -74,6 +229,29 @@ def test_a_repeated_call_gets_the_same_reply_without_running_twice() -> None:
     start = encode_request(HostRequest(1, "start", 0.0))
     assert host.handle_bytes(start) == host.handle_bytes(start)
     assert len(host._bus.patterns) == 2  # started once, not twice
+
+
+def test_a_call_out_of_order_is_refused_and_not_run() -> None:
+    """As a restarted host without a journal would get: it must say so, not guess."""
+    host = AgentHost(_Echo("echo"))
+    reply = decode_reply(host.handle_bytes(encode_request(HostRequest(5, "idle", 0.0))))
+    assert reply.call_id == 5
+    assert "out of order" in reply.error and "expects call 1" in reply.error
+    assert host.calls_handled == 0
+
+
+def test_a_reply_to_another_call_is_not_taken() -> None:
+    class Confused:
+        def handle_bytes(self, data: bytes) -> bytes:
+            from activeobs.runtime.remote import encode_reply
+
+            return encode_reply(HostReply(7, "echo"))
+
+        agent = _Echo("echo")
+
+    channel = LocalChannel(Confused())  # type: ignore[arg-type]
+    with pytest.raises(RemoteAgentError, match="the reply to call 7, not to call 1"):
+        channel.begin(HostRequest(1, "start", 0.0))
 
 
 def test_bad_host_requests_are_rejected() -> None:
