@@ -178,6 +178,9 @@ class ObservationDecisionAgent(Agent):
         elif result is ObservationResult.REFUTED:
             del self._pending[key]
             self._after_refuted(goal, outcome.reason)
+        elif result is ObservationResult.UNOBSERVABLE:
+            del self._pending[key]
+            self.decide(f"act on belief: {goal.target}", outcome.reason)
         elif result is ObservationResult.NOT_FOUND:
             del self._pending[key]
             obj = self._object(goal.target)

@@ -45,6 +45,9 @@ from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
 
 AT_VIEWPOINT_M = 0.05
+# Scans of one verify that did not cover its place: after the first, the robot drives to the
+# viewpoint itself (not near it), then tries the next viewpoints; past this many it gives up.
+MAX_UNCOVERED = 4
 EXACT_PER_PLACE = 4
 
 
@@ -115,6 +118,7 @@ class ObservationExecAgent(Agent):
         self._threshold = threshold
         self._max_detour_s = max_detour_s
         self._viewpoint_cache: dict[tuple[str, ...], _Viewpoints] = {}
+        self._uncovered: dict[tuple[str, str], int] = {}  # (obs_id, place) -> scans that missed
         self._limit_s = limit_s
         self._period_s = trigger_period_s
         self._retry_after_s = retry_after_s
@@ -355,15 +359,31 @@ class ObservationExecAgent(Agent):
         work_s = self._map.scan_work_s(vp, places[0]) if vp is not None else 0.0
         self._send_request(goal, places, vp, travel_s, work_s, True)
 
-    def _nearest_viewpoint(self, pose: Pose2D, place: str) -> tuple[Pose2D | None, float]:
-        best: tuple[Pose2D | None, float] = (None, math.inf)
-        for vp in self._map.viewpoints(place):
-            if self._map.lower_bound_s(pose, vp) >= best[1]:
-                continue
-            travel_s = self._map.travel_s(pose, vp)
-            if travel_s < best[1]:
-                best = (vp, travel_s)
-        return best
+    def _nearest_viewpoint(
+        self, pose: Pose2D, place: str, *, skip: int = 0
+    ) -> tuple[Pose2D | None, float]:
+        """The viewpoint of `place` nearest to `pose` by travel time, or with `skip`, the one
+        that many places further down that order, round again past the last (None when there
+        is none)."""
+        views = self._map.viewpoints(place)
+        if skip == 0:
+            best: tuple[Pose2D | None, float] = (None, math.inf)
+            for vp in views:
+                if self._map.lower_bound_s(pose, vp) >= best[1]:
+                    continue
+                travel_s = self._map.travel_s(pose, vp)
+                if travel_s < best[1]:
+                    best = (vp, travel_s)
+            return best
+        ordered = [
+            (t, i)
+            for t, i in sorted((self._map.travel_s(pose, vp), i) for i, vp in enumerate(views))
+            if math.isfinite(t)
+        ]
+        if not ordered:
+            return None, math.inf
+        travel_s, index = ordered[skip % len(ordered)]
+        return views[index], travel_s
 
     def _send_request(
         self,
@@ -437,13 +457,14 @@ class ObservationExecAgent(Agent):
         assert pose is not None
         viewpoint = run.first_viewpoint
         run.first_viewpoint = None
-        if viewpoint is None:
-            viewpoint, _ = self._nearest_viewpoint(pose, place)
+        uncovered = self._uncovered.get((run.goal.obs_id, place), 0)
+        if viewpoint is None or uncovered >= 2:
+            viewpoint, _ = self._nearest_viewpoint(pose, place, skip=max(0, uncovered - 1))
         if viewpoint is None:
             self._scanned.setdefault(run.goal.obs_id, set()).add(place)
             self._next_place()
             return
-        if pose.distance_to(viewpoint) <= AT_VIEWPOINT_M:
+        if pose.distance_to(viewpoint) <= (AT_VIEWPOINT_M if uncovered == 0 else 1e-9):
             self._scan(place)
         else:
             run.skill_id = self._skills.send(NavigateGoal(pose=viewpoint), self._on_nav_done)
@@ -499,7 +520,13 @@ class ObservationExecAgent(Agent):
                 where = f", seen at {seen_at[0]}" if seen_at else ""
                 self._finish(ObservationResult.REFUTED, f"{obj} not at {place}{where}")
             else:
-                self._finish(ObservationResult.ABORTED, f"{place} not covered by the scan")
+                key = (goal.obs_id, place)
+                self._uncovered[key] = self._uncovered.get(key, 0) + 1
+                if self._uncovered[key] >= MAX_UNCOVERED:
+                    reason = f"{place} not covered by {MAX_UNCOVERED} scans from its viewpoints"
+                    self._finish(ObservationResult.UNOBSERVABLE, reason)
+                else:
+                    self._finish(ObservationResult.ABORTED, f"{place} not covered by the scan")
             return
         if seen_at:
             self._finish(ObservationResult.FOUND, f"{obj} seen at {seen_at[0]}", seen_at[0])
@@ -514,6 +541,11 @@ class ObservationExecAgent(Agent):
             self._finish(ObservationResult.PARTIAL, f"{obj} not at {run.place}")
 
     # --- its own time limit ---------------------------------------------------------------------
+
+    def next_tick_s(self) -> float | None:
+        # on_tick acts only once the running observation reaches its time limit.
+        deadline = self.wake_at_s()
+        return math.inf if deadline is None else deadline
 
     def wake_at_s(self) -> float | None:
         run = self._run
@@ -554,6 +586,7 @@ class ObservationExecAgent(Agent):
             ObservationResult.REFUTED,
             ObservationResult.FOUND,
             ObservationResult.NOT_FOUND,
+            ObservationResult.UNOBSERVABLE,
         ):
             self._pending.pop(goal.obs_id, None)
         self.publish(topics.SCHEDULE_RELEASE, ScheduleRelease(run.request_id, self.now_s()))

@@ -15,9 +15,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from activeobs.agents.knowledge_view import KnowledgeView
-from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.domain.interface import Domain
@@ -37,6 +37,8 @@ from activeobs.runtime.messages import (
     KnowledgeDelta,
     KnowledgeUpdate,
     ObservationNeed,
+    ObservationOutcome,
+    ObservationResult,
     SkillStateUpdate,
     StepCommand,
     StepState,
@@ -44,6 +46,9 @@ from activeobs.runtime.messages import (
 )
 from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
+
+if TYPE_CHECKING:
+    from activeobs.agents.map_services import MapServices
 
 MAX_FAULT_RETRIES = 2  # a transient skill fault is tried this many more times
 MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
@@ -91,6 +96,7 @@ class TaskExecAgent(Agent):
         self._observes_before = observes_before
         self._skills = SkillClient(self)
         self._active: _Active | None = None
+        self._unverifiable: set[Fact] = set()  # facts no scan could verify: acted on as believed
         # Where places are, to drive to the step's place first when an observation left the
         # robot elsewhere; without it, the skill's "not at place" failure does the same later.
         self._places = places if not self._navigation else None
@@ -102,6 +108,7 @@ class TaskExecAgent(Agent):
             self._robot.start()
         self.on_payload(topics.task_command(self.behavior), StepCommand, self._on_command)
         self.on_payload(topics.KNOWLEDGE_DELTA, KnowledgeDelta, self._on_knowledge)
+        self.on_payload(topics.OBSERVATION_OUTCOME, ObservationOutcome, self._on_outcome)
 
     def waiting_for(self) -> str:
         active = self._active
@@ -137,6 +144,16 @@ class TaskExecAgent(Agent):
 
     # --- preconditions ------------------------------------------------------------------------
 
+    def _on_outcome(self, outcome: ObservationOutcome) -> None:
+        """A verify that no scan could do: the step goes ahead on the belief (its own result
+        then says whether the belief held)."""
+        if outcome.result is not ObservationResult.UNOBSERVABLE:
+            return
+        self._unverifiable.add(outcome.target)
+        active = self._active
+        if active is not None and active.goal_id is None:
+            self._try_start()
+
     def _on_knowledge(self, delta: KnowledgeDelta) -> None:
         self._view.apply(delta)
         active = self._active
@@ -167,6 +184,8 @@ class TaskExecAgent(Agent):
             if belief is None:
                 obj = self._domain.observables[fact.predicate].object_of(fact)
                 return fact, obj, False, f"{fact} is not known"
+            if fact in self._unverifiable:
+                continue
             if gate is PreconditionGate.CONFIDENT:
                 conf = self._view.confidence(fact, now)
                 if conf < self._threshold:

@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from activeobs.cli.common import ScenarioArg, open_scenario, user_errors
+from activeobs.cli.common import ScenarioArg, open_scenario, prepare_output_folder, user_errors
 from activeobs.experiments.experiment import (
     RunKey,
     RunRecord,
@@ -136,15 +136,21 @@ def experiment(
 ) -> None:
     """Run each scheme several times, print the comparison table, write results and figures.
 
+    A result already in the folder is used, unless its file cannot be read, is another run's
+    (scheme, seed, scenario or version), or its trace is missing or incomplete: such a run is
+    recomputed, and the output says which and why.
+
     Exit code: 0 when every run succeeded, 1 when some finished with explained failures, 3 when
     one stalled, 4 when one hit the time cap, 5 when one crashed (the worst case decides);
-    2 for a usage error.
+    2 for a usage error (a bad scenario, scheme or --out, refused before any run).
     """
+    redone: list[str] = []
     with user_errors():
         loaded = open_scenario(scenario)
         names = list(ABLATION) if ablation else scheme_list(schemes)
         if out is None:
             out = Path("results") / (f"{loaded.name}-ablation" if ablation else loaded.name)
+        prepare_output_folder(out, "--out")
         # No refresh thread: the bar redraws on each finished run, and worker processes are
         # forked while no other thread runs (see run_experiment).
         with Progress(
@@ -163,8 +169,11 @@ def experiment(
                 progress.update(task, advance=1, description=f"{key.stem}{note}")
                 progress.refresh()
 
+            def note_redo(key: RunKey, why: str) -> None:
+                redone.append(f"recomputed {key.stem}: {why}")
+
             records = run_experiment(
-                loaded, names, runs=runs, out_dir=out, jobs=jobs, progress=tick
+                loaded, names, runs=runs, out_dir=out, jobs=jobs, progress=tick, redo=note_redo
             )
         table = results_table(records)
         console = _console_for(table)
@@ -184,6 +193,8 @@ def experiment(
                 f"figures: {out}/figures/ ({len(written)} files)", markup=False, soft_wrap=True
             )
         for line in unsuccessful_runs(records):
+            console.print(line, markup=False, highlight=False, soft_wrap=True)
+        for line in redone:
             console.print(line, markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code=worst_outcome(records).exit_code)
 

@@ -9,8 +9,13 @@ class ActiveObsError(Exception):
     """Base class for errors caused by user input or configuration."""
 
 
+MAX_LISTED_PROBLEMS = 50
+"""A message lists at most this many problems, then how many more there are."""
+
+
 class ScenarioError(ActiveObsError):
-    """A scenario file is invalid. `problems` holds one line per problem."""
+    """A scenario file is invalid. `problems` holds one line per problem, all of them; the
+    message lists the first `MAX_LISTED_PROBLEMS` and counts the rest."""
 
     def __init__(self, path: str, problems: list[str]) -> None:
         self.path = path
@@ -18,7 +23,11 @@ class ScenarioError(ActiveObsError):
         if len(problems) == 1 and problems[0].startswith(f"{path}:"):
             super().__init__(problems[0])  # one problem that names its file: one line
             return
-        lines = "\n".join(f"  - {p}" for p in problems)
+        listed = [f"  - {p}" for p in problems[:MAX_LISTED_PROBLEMS]]
+        rest = len(problems) - len(listed)
+        if rest:
+            listed.append(f"  ... and {rest} more problem(s) (fix these first)")
+        lines = "\n".join(listed)
         super().__init__(f"{path}: {len(problems)} problem(s)\n{lines}")
 
 

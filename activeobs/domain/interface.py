@@ -13,15 +13,17 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from activeobs.domain.behaviors import ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.domain.specs import Observable, ObservationBehaviorSpec, TaskBehaviorSpec
-from activeobs.planning.cache import PlanMemo
-from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlanResult
 from activeobs.robot.skills import SkillGoal
+
+if TYPE_CHECKING:  # a process that only reads a domain loads no planner
+    from activeobs.planning.cache import PlanMemo
+    from activeobs.planning.engines import TaskPlanner
 
 
 class Travel(Protocol):

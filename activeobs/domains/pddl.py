@@ -16,6 +16,7 @@ import math
 from collections.abc import Mapping, Sequence
 from functools import cached_property
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 from unified_planning.model import Object, Problem
 
@@ -24,13 +25,16 @@ from activeobs.domain.facts import Fact
 from activeobs.domain.interface import Domain, PlanningState, PlanOutcome, Travel
 from activeobs.domain.specs import Observable, ObservationBehaviorSpec, TaskBehaviorSpec
 from activeobs.domains.definition import DomainDefinition
-from activeobs.domains.routed import DeliveryRoutes
-from activeobs.planning.cache import PlanMemo
-from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlannedAction, PlanResult, PlanStatus
-from activeobs.planning.routing import DeliveryRouter
 from activeobs.robot.skills import NavigateGoal, PickGoal, PlaceGoal, SkillGoal
 from activeobs.scenario.schema import Scenario
+
+# The planners are imported when a plan is made: a process that only reads the domain (the
+# knowledge agent's) does not load them.
+if TYPE_CHECKING:
+    from activeobs.domains.routed import DeliveryRoutes
+    from activeobs.planning.cache import PlanMemo
+    from activeobs.planning.engines import TaskPlanner
 
 STAND_IN_PREFIX = "unknown-of-"  # a stand-in place for an unlocated object (not a valid name)
 
@@ -68,6 +72,8 @@ class PddlDomain(Domain):
         """The routing view, if behaviors.yaml declares deliveries (`routing`)."""
         if self.definition.behaviors.routing is None:
             return None
+        from activeobs.domains.routed import DeliveryRoutes
+
         return DeliveryRoutes(self)
 
     # -- what the domain is ---------------------------------------------------------------------
@@ -237,6 +243,8 @@ class PddlDomain(Domain):
     ) -> PlanResult:
         if not state.goals:
             return PlanResult(PlanStatus.SOLVED, (), 0.0, planner.name, "no goals", cost=0)
+        from activeobs.planning.routing import DeliveryRouter
+
         if isinstance(planner, DeliveryRouter):
             routed = (
                 self._routes.plan(

@@ -11,14 +11,8 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
+from typing import TYPE_CHECKING
 
-from activeobs.agents.knowledge import KnowledgeAgent
-from activeobs.agents.map_services import FloorPlanServices
-from activeobs.agents.observation_decision import ObservationDecisionAgent
-from activeobs.agents.observation_exec import ObservationExecAgent
-from activeobs.agents.scheduler import SchedulerAgent
-from activeobs.agents.task_decision import TaskDecisionAgent
-from activeobs.agents.task_exec import TaskExecAgent
 from activeobs.core.clock import VirtualClock, WallClock
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
@@ -28,8 +22,6 @@ from activeobs.domain.specs import Observable
 from activeobs.experiments.metrics import RunMetrics, compute_metrics
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
-from activeobs.planning.cache import PlanMemo
-from activeobs.planning.engines import TaskPlanner, make_planner
 from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import DeliveryError, InProcessBus, LivelockError
 from activeobs.runtime.outcome import Outcome
@@ -40,7 +32,15 @@ from activeobs.runtime.trace import TraceRecorder
 from activeobs.scenario.schema import Scenario
 from activeobs.schemes.base import Admission, ObservationScheme
 from activeobs.schemes.registry import get_scheme
-from activeobs.sim.registry import make
+
+# The agents, the map, the planner and the simulator are imported where they are built: a
+# process that hosts one agent imports what that agent needs (no planner for the knowledge
+# agent, no map for the navigation agents).
+if TYPE_CHECKING:
+    from activeobs.agents.map_services import FloorPlanServices
+    from activeobs.agents.task_decision import TaskDecisionAgent
+    from activeobs.planning.cache import PlanMemo
+    from activeobs.planning.engines import TaskPlanner
 
 CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
@@ -67,7 +67,7 @@ class RunContext:
         self._services = services
         self._domain = domain
         self._planner = planner
-        self.memo = PlanMemo()
+        self._memo: PlanMemo | None = None
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, *, planner: str | None = None) -> RunContext:
@@ -77,6 +77,8 @@ class RunContext:
     @property
     def services(self) -> FloorPlanServices:
         if self._services is None:
+            from activeobs.agents.map_services import FloorPlanServices
+
             self._services = FloorPlanServices.from_scenario(self.scenario)
         return self._services
 
@@ -111,8 +113,18 @@ class RunContext:
     @property
     def planner(self) -> TaskPlanner:
         if self._planner is None:
+            from activeobs.planning.engines import make_planner
+
             self._planner = make_planner(self._planner_name)
         return self._planner
+
+    @property
+    def memo(self) -> PlanMemo:
+        if self._memo is None:
+            from activeobs.planning.cache import PlanMemo
+
+            self._memo = PlanMemo()
+        return self._memo
 
 
 @dataclass(frozen=True)
@@ -182,6 +194,7 @@ class AgentBuilder:
         self._context = context
         self._knowledge = knowledge
         self._robot = robot
+        self.task_decision: TaskDecisionAgent | None = None  # once built: its planning times
         factories: dict[str, Callable[[], Agent]] = {
             "robot": robot,
             "knowledge": self._knowledge_agent,
@@ -217,6 +230,8 @@ class AgentBuilder:
         return tuple(dict.fromkeys(o for g in goals for o in domain.goal_objects(g)))
 
     def _knowledge_agent(self) -> Agent:
+        from activeobs.agents.knowledge import KnowledgeAgent
+
         camera = self._scenario.camera
         return KnowledgeAgent(
             self._knowledge(),
@@ -228,10 +243,12 @@ class AgentBuilder:
         )
 
     def _task_decision(self) -> Agent:
+        from activeobs.agents.task_decision import TaskDecisionAgent
+
         services = self._context.services
         domain = self._context.domain
         here = domain.here
-        return TaskDecisionAgent(
+        self.task_decision = TaskDecisionAgent(
             domain,
             self._context.planner,
             self._scheme,
@@ -242,8 +259,11 @@ class AgentBuilder:
             start_pose=services.floorplan.start_pose,
             memo=self._context.memo,
         )
+        return self.task_decision
 
     def _observation_decision(self) -> Agent:
+        from activeobs.agents.observation_decision import ObservationDecisionAgent
+
         return ObservationDecisionAgent(
             self._context.domain,
             self._scheme,
@@ -253,6 +273,8 @@ class AgentBuilder:
         )
 
     def _scheduler(self) -> Agent:
+        from activeobs.agents.scheduler import SchedulerAgent
+
         scheduling = self._scenario.scheduling
         return SchedulerAgent(
             self._context.services,
@@ -262,6 +284,8 @@ class AgentBuilder:
         )
 
     def _observation_exec(self, kind: ObservationKind) -> Agent:
+        from activeobs.agents.observation_exec import ObservationExecAgent
+
         scenario, scheme, domain = self._scenario, self._scheme, self._context.domain
         spec = domain.observation_specs[kind]
         detour_s = scheme.max_detour_s
@@ -280,6 +304,8 @@ class AgentBuilder:
         )
 
     def _task_exec(self, behavior: str) -> Agent:
+        from activeobs.agents.task_exec import TaskExecAgent
+
         domain = self._context.domain
         spec = domain.task_specs[behavior]
         # The scheme's precondition gate applies right before a behavior done at its place
@@ -306,18 +332,22 @@ def run_scenario(
     max_time_s: float = 7200.0,
     trace_feedback: bool = True,
     host: Callable[[list[Agent]], list[Agent]] | None = None,
+    remote: Callable[[str], Agent | None] | None = None,
     wall_clock_speedup: float | None = None,
     record_crash: bool = True,
 ) -> RunArtifacts:
     """Run one scheme on one scenario. Pass a `context` to share set-up between runs.
 
     `host` may replace agents by stand-ins for agents hosted elsewhere
-    (`activeobs.runtime.remote`); the robot bridge stays with the simulator.
+    (`activeobs.runtime.remote`); the robot bridge stays with the simulator. `remote(name)`
+    may give such a stand-in before the agent is built: then it is not built here.
     `wall_clock_speedup` runs on wall time instead of virtual time, as with a real robot (the
     simulator then moves `speedup` times faster than real time); such runs are not
     reproducible to the byte. An agent that raises ends the run as CRASHED with the error in
     its reason, unless `record_crash` is False: then the error propagates.
     """
+    from activeobs.sim.registry import make
+
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
     context = context or RunContext.for_scenario(scenario)
@@ -339,8 +369,10 @@ def run_scenario(
         ),
         robot=lambda: SkillServer(sim),
     )
-    agents = builder.build_all()
-    local = agents
+    agents = []
+    for name in builder.names():
+        stand_in = remote(name) if remote is not None else None
+        agents.append(builder.build(name) if stand_in is None else stand_in)
     if host is not None:
         agents = host(agents)
     runtime = Runtime(
@@ -361,6 +393,7 @@ def run_scenario(
         # runs goes on and the crash is counted and can be read.
         outcome = RunOutcome(None, clock.now_s(), bus.delivered, f"crashed: {exc}", Outcome.CRASHED)
     records = recorder.records()
+    recorder.close(outcome.end_s, outcome.outcome.value)  # the trace is whole: say so, last
     metrics = compute_metrics(
         records,
         scheme=chosen.name,
@@ -374,12 +407,12 @@ def run_scenario(
         final_places=sim.ground_truth.object_places(),
     )
     trajectory = tuple((s[0], s[1], s[2]) for s in sim.ground_truth.trajectory())
-    decision = next(a for a in local if isinstance(a, TaskDecisionAgent))
+    decision = builder.task_decision  # None when it runs elsewhere
     return RunArtifacts(
         outcome,
         metrics,
         recorder.to_bytes(),
         sim.event_log_jsonl(),
         trajectory,
-        tuple(decision.planning_times_s),
+        tuple(decision.planning_times_s) if decision is not None else (),
     )

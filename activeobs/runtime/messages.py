@@ -166,6 +166,9 @@ class ObservationResult(StrEnum):
     NOT_FOUND = "not_found"  # search: every candidate covered, object not seen
     PARTIAL = "partial"  # search: some candidates covered, more remain
     ABORTED = "aborted"
+    # verify: no viewpoint's scan covered the place (a map whose viewpoints are wrong); the
+    # robot acts on its belief instead
+    UNOBSERVABLE = "unobservable"
 
 
 class ObservationOutcome(msgspec.Struct, frozen=True, tag="observation_outcome"):

@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING
 from activeobs.core.errors import ActiveObsError
 from activeobs.domain.facts import Fact
 from activeobs.scenario.layout_checks import check_layout
-from activeobs.scenario.problems import Loc, Problem, did_you_mean, expected_one_of, format_loc
+from activeobs.scenario.problems import (
+    Loc,
+    Problem,
+    did_you_mean,
+    expected_one_of,
+    format_loc,
+    listing,
+)
 from activeobs.scenario.schema import SCHEMA_VERSION, Scenario
 
 if TYPE_CHECKING:
@@ -224,7 +231,7 @@ class _Checker:
         return (
             f"{obj} is {_a(self.objects[obj].type)} and cannot be at {place} "
             f"({_a(self.places[place].type)}) in the {self.d.name} domain; expected a place "
-            f"that can hold it (one of: {', '.join(fitting) or 'none defined'})"
+            f"that can hold it (one of: {listing(fitting)})"
         )
 
     def _objects(self) -> list[Problem]:

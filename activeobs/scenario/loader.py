@@ -17,6 +17,10 @@ from activeobs.scenario.schema import SCHEMA_VERSION, Scenario
 from activeobs.scenario.schema_errors import translate_errors
 from activeobs.scenario.yaml_io import YamlDocument, dump_yaml, read_yaml
 
+# A scenario file may be at most this large: it is refused before it is parsed. A world of 5,000
+# places (the most the schema allows) and as many objects takes about 2 MB.
+MAX_SCENARIO_BYTES = 4 * 1024 * 1024
+
 # Package data, next to this subpackage: activeobs/scenarios/<name>.yaml.
 _PACKAGED_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 _SUFFIX = ".yaml"
@@ -62,12 +66,24 @@ def load_scenario(path: str | Path) -> Scenario:
     file = resolve_scenario_path(path)
     source = str(file)
     try:
-        text = file.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(source, [f"{source}: not UTF-8 text ({exc.reason})"]) from None
+        with file.open("rb") as handle:
+            data = handle.read(MAX_SCENARIO_BYTES + 1)  # no more, however large the file
     except OSError as exc:
         raise ScenarioError(source, [f"{source}: cannot read: {exc.strerror}"]) from None
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(source, [_too_large(source)])
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, [f"{source}: not UTF-8 text ({exc.reason})"]) from None
     return parse_scenario(text, source, base_dir=file.parent)
+
+
+def _too_large(source: str) -> str:
+    return (
+        f"{source}: larger than {MAX_SCENARIO_BYTES // (1024 * 1024)} MiB; a scenario file may "
+        f"have at most {MAX_SCENARIO_BYTES:,} bytes"
+    )
 
 
 def parse_scenario(
@@ -75,6 +91,8 @@ def parse_scenario(
 ) -> Scenario:
     """Validate and check scenario YAML text; `source` names it in messages. A domain given as
     a relative folder is found from `base_dir` (the scenario file's folder)."""
+    if len(text) > MAX_SCENARIO_BYTES or len(text.encode("utf-8")) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(source, [_too_large(source)])
     document = read_yaml(text, source)
     data = document.data
     if data is None:

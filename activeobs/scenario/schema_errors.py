@@ -115,7 +115,7 @@ def _show(value: object, *, trim_floats: bool = True) -> str:
         text = "null"
     elif isinstance(value, float) and not math.isfinite(value):
         text = ".nan" if math.isnan(value) else ("-.inf" if value < 0 else ".inf")  # as in YAML
-    elif trim_floats and isinstance(value, float) and value.is_integer():
+    elif trim_floats and isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
         text = str(int(value))
     else:
         text = repr(value)
@@ -215,6 +215,11 @@ _RENAMED: dict[Loc, dict[str, str]] = {
 def _unknown_key(root: type[BaseModel], loc: Loc) -> str:
     key = str(loc[-1]) if loc else ""
     model = model_at(root, loc[:-1])
+    if len(key) > _MAX_INPUT_CHARS:  # a huge key: no suggestion, and a short message
+        shown = _show(key)
+        return f"unknown key {shown}" + (
+            f" (expected one of: {', '.join(model_keys(model))})" if model is not None else ""
+        )
     if model is None:
         return f"unknown key {key!r}"
     keys = model_keys(model)

@@ -8,7 +8,9 @@ is null, integers are decimal, `0o17` or `0x1f`, floats include `1e3`, `.inf` an
 other plain scalar is a string. Merge keys (`<<`) are not supported.
 
 `read_yaml` also rejects duplicate mapping keys (PyYAML silently keeps the last one) and records
-the line of every value so that later errors can say `library.yaml:42`.
+the line of every value so that later errors can say `library.yaml:42`. It parses with libyaml
+when PyYAML has it (several times faster on a large file; the same scalars, since the resolvers
+above are PyYAML's), and with PyYAML's own parser otherwise.
 """
 
 from __future__ import annotations
@@ -24,12 +26,21 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from activeobs.core.errors import ScenarioError
 from activeobs.scenario.problems import Loc, format_loc
 
-# Aliases can expand a small file into a huge tree; indexing stops at this many entries.
-MAX_ENTRIES = 100_000
+# Aliases can expand a small file into a huge tree; indexing stops at this many entries (a world
+# of 5,000 places and as many objects has about 150,000).
+MAX_ENTRIES = 400_000
+# Shown values and keys are cut to this many characters: a huge key makes a short message.
+MAX_SHOWN_CHARS = 60
 
 _BOOL_TRUE = frozenset({"true", "True", "TRUE"})
 _BOOL_FALSE = frozenset({"false", "False", "FALSE"})
 _DIGITS = list("0123456789")
+
+
+# The tag of a plain scalar depends on its text alone: scenario files repeat few texts ("table",
+# "south", "0.5"), so each is resolved once (up to this many).
+_PLAIN_TAGS: dict[str, str] = {}
+_MAX_CACHED_TAGS = 20_000
 
 
 class StrictLoader(yaml.SafeLoader):
@@ -37,6 +48,16 @@ class StrictLoader(yaml.SafeLoader):
 
     # A fresh table: none of the YAML 1.1 implicit resolvers are inherited.
     yaml_implicit_resolvers = {}  # noqa: RUF012 (PyYAML's own class-level table)
+
+    def resolve(self, kind: type[Node], value: object, implicit: tuple[bool, bool]) -> str:
+        if kind is ScalarNode and implicit[0] and isinstance(value, str):
+            tag = _PLAIN_TAGS.get(value)
+            if tag is None:
+                tag = str(super().resolve(kind, value, implicit))  # type: ignore[no-untyped-call]
+                if len(_PLAIN_TAGS) < _MAX_CACHED_TAGS:
+                    _PLAIN_TAGS[value] = tag
+            return tag
+        return str(super().resolve(kind, value, implicit))  # type: ignore[no-untyped-call]
 
 
 class StrictDumper(yaml.SafeDumper):
@@ -128,6 +149,25 @@ StrictLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
 StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 StrictLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
 
+_LoaderClass: type[StrictLoader] = StrictLoader
+if getattr(yaml, "__with_libyaml__", False):
+    from yaml._yaml import CParser
+
+    class _CStrictLoader(CParser, StrictLoader):
+        """StrictLoader's resolvers and constructors on libyaml's parser."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+    _LoaderClass = _CStrictLoader
+
+
+def shorten(text: str, limit: int = MAX_SHOWN_CHARS) -> str:
+    """`text`, cut to `limit` characters with "..." when longer."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
 
 @dataclass(frozen=True)
 class YamlDocument:
@@ -187,8 +227,8 @@ class _Indexer:
                     self.problems.append(
                         (
                             line,
-                            f"{self._source}:{line}: {where}: duplicate key {key!r} "
-                            f"(first given at line {first_line[key]})",
+                            f"{self._source}:{line}: {shorten(where)}: duplicate key "
+                            f"{shorten(repr(key))} (first given at line {first_line[key]})",
                         )
                     )
                     continue
@@ -216,8 +256,15 @@ def read_yaml(text: str, source: str) -> YamlDocument:
     Raises ScenarioError (naming `source` and the line) on a syntax error, a duplicate key or a
     value the strict schema cannot construct. An empty document gives `data=None`.
     """
+    bad = yaml.reader.Reader.NON_PRINTABLE.search(text)
+    if bad is not None:  # the reader's own check, made here: libyaml counts bytes, not lines
+        line = text.count("\n", 0, bad.start()) + 1
+        problem = (
+            f"{source}:{line}: not valid YAML: unacceptable character #x{ord(bad.group()):04x}"
+        )
+        raise ScenarioError(source, [problem])
     try:
-        loader = StrictLoader(text)
+        loader = _LoaderClass(text)
     except yaml.reader.ReaderError as exc:  # the reader checks characters up front
         line = text.count("\n", 0, exc.position) + 1
         problem = f"{source}:{line}: not valid YAML: unacceptable character #x{exc.character:04x}"
@@ -233,9 +280,13 @@ def read_yaml(text: str, source: str) -> YamlDocument:
         data: object = loader.construct_document(node)
         return YamlDocument(source, data, indexer.lines)
     except yaml.MarkedYAMLError as exc:
+        if "maximum nesting depth" in str(exc.problem):  # libyaml's own limit
+            raise ScenarioError(source, [f"{source}: not valid YAML: nested too deeply"]) from None
         raise ScenarioError(source, [_describe_yaml_error(exc, source)]) from None
     except yaml.YAMLError as exc:  # errors without a position
-        raise ScenarioError(source, [f"{source}: not valid YAML: {exc}"]) from None
+        raise ScenarioError(
+            source, [f"{source}: not valid YAML: {shorten(str(exc), 200)}"]
+        ) from None
     except RecursionError:  # PyYAML composes and constructs recursively
         raise ScenarioError(source, [f"{source}: not valid YAML: nested too deeply"]) from None
     finally:

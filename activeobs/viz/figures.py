@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import numpy as np
 import numpy.typing as npt
 from matplotlib import rc_context
@@ -40,6 +39,7 @@ from activeobs.core.errors import ActiveObsError
 from activeobs.domain.behaviors import ObservationKind
 from activeobs.domains.registry import make_domain
 from activeobs.experiments.experiment import RunKey, RunRecord, load_records, trace_path
+from activeobs.runtime.trace import TraceError, load_trace
 from activeobs.scenario import load_scenario
 from activeobs.scenario.schema import Scenario
 from activeobs.viz.map_plot import START_COLOUR, draw_map, place_colours
@@ -186,13 +186,18 @@ def _apply_behavior_event(spans: dict[str, BehaviorSpan], msg: Mapping[str, Any]
 
 
 def read_trace_view(path: Path) -> TraceView:
+    """The view of a whole trace; ActiveObsError for a missing, malformed or incomplete one
+    (a figure of part of a run would pass for the whole run)."""
     if not path.is_file():
         raise ActiveObsError(f"{path}: trace missing; rerun the experiment")
     try:
-        records = msgspec.json.Decoder().decode_lines(path.read_bytes())
-    except msgspec.DecodeError as exc:
-        raise ActiveObsError(f"{path}: not a run trace ({exc})") from None
-    return trace_view(records)
+        trace = load_trace(path)
+    except TraceError as exc:
+        raise ActiveObsError(f"not a run trace: {exc}") from None
+    incomplete = trace.incomplete_reason()
+    if incomplete is not None:
+        raise ActiveObsError(f"{incomplete}; rerun the experiment to redo it")
+    return trace_view(trace.records)
 
 
 def initial_object_places(scenario: Scenario) -> dict[str, str]:

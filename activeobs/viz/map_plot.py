@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
+from activeobs.domain.facts import Fact
 from activeobs.scenario.schema import Scenario, Surface
 from activeobs.world.floorplan import FloorPlan, Place, slot_fill_order
 
@@ -89,6 +90,16 @@ def _object_label_anchor(place: Place, stack: int) -> tuple[float, float, str, s
     return x2 + 0.15, y2 + ny_ * (0.2 + step_m), "left", "center"
 
 
+LABEL_ALL_UP_TO = 12  # objects; past that, only those the tasks name get a label
+
+
+def _labelled_objects(scenario: Scenario) -> set[str]:
+    names = {o.name for o in scenario.objects}
+    if len(names) <= LABEL_ALL_UP_TO:
+        return names
+    return {a for task in scenario.tasks for a in Fact.parse(task).args if a in names}
+
+
 def draw_map(
     ax: Axes,
     scenario: Scenario,
@@ -138,6 +149,7 @@ def draw_map(
     per_place_count: dict[str, int] = {}
     object_handles: list[Line2D] = []
     slots = _object_slots(plan, places_of_objects)
+    labelled = _labelled_objects(scenario)
     for i, (obj, (place_name, (bx, by))) in enumerate(slots.items()):
         colour = OBJECT_COLOURS[i % len(OBJECT_COLOURS)]
         object_handles.append(
@@ -146,6 +158,8 @@ def draw_map(
             )
         )
         ax.scatter([bx], [by], s=60, c=colour, marker="s", edgecolors="white", zorder=5)
+        if obj not in labelled:
+            continue
         place = plan.place(place_name)
         stack = per_place_count.get(place_name, 0)
         per_place_count[place_name] = stack + 1

@@ -7,7 +7,7 @@ import math
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from activeobs.agents.observation_exec import ObservationExecAgent
+from activeobs.agents.observation_exec import MAX_UNCOVERED, ObservationExecAgent
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.knowledge.decay import ExponentialDecay
@@ -428,6 +428,38 @@ def test_a_verify_whose_scan_missed_the_place_is_aborted_and_kept() -> None:
     at_pose(h, Pose2D(5.5, 0.0))
     h.at(1.0)
     assert len(asked(h)) == 2  # still pending: it tries again
+
+
+def test_a_verify_missed_from_near_its_viewpoint_drives_onto_it_then_gives_up() -> None:
+    # The robot stands 4 cm from the viewpoint: close enough to scan from where it is. The
+    # scan misses the place (the viewpoint was only just good enough), so the next try drives
+    # onto the viewpoint exactly; after MAX_UNCOVERED misses the fact is left unobservable and
+    # the robot acts on its belief, rather than scanning forever (seen on a random layout).
+    h = make(VERIFY)
+    assign(h, VERIFY_V)
+    fetch = TaskStep("p1.5", "fetch", ("book_1", "shelf_v"))
+    step(h, fetch, StepState.WAITING)
+    near = Pose2D(VIEW["shelf_v"].x_m, VIEW["shelf_v"].y_m - 0.04)
+    at_pose(h, near)
+    answer(h, asked(h)[0])
+    assert isinstance(last_goal(h).goal, ScanGoal)  # scans from where it stands
+    scanned(h, {}, ())
+    assert outcomes(h)[-1].result is RESULT.ABORTED
+    answer(h, asked(h)[-1])
+    assert last_goal(h).goal == NavigateGoal(pose=VIEW["shelf_v"])  # onto the viewpoint
+    for attempt in range(2, MAX_UNCOVERED + 1):
+        if isinstance(last_goal(h).goal, NavigateGoal):
+            arrive(h)
+        scanned(h, {}, ())
+        if attempt < MAX_UNCOVERED:
+            assert outcomes(h)[-1].result is RESULT.ABORTED
+            answer(h, asked(h)[-1])
+    final = outcomes(h)[-1]
+    assert final.result is RESULT.UNOBSERVABLE
+    assert f"not covered by {MAX_UNCOVERED} scans" in final.reason
+    requests = len(asked(h))
+    h.at(h.clock.now_s() + 5.0)
+    assert len(asked(h)) == requests  # no longer pending
 
 
 def test_a_blocking_search_goes_on_until_it_finds_the_book() -> None:

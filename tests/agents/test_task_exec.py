@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from activeobs.agents.task_exec import TaskExecAgent
-from activeobs.domain.behaviors import TaskStep
+from activeobs.domain.behaviors import ObservationKind, TaskStep
 from activeobs.domain.facts import Fact
 from activeobs.domains.pddl import PddlDomain
 from activeobs.knowledge.decay import ExponentialDecay
@@ -23,6 +23,8 @@ from activeobs.runtime.messages import (
     BeliefChange,
     KnowledgeUpdate,
     ObservationNeed,
+    ObservationOutcome,
+    ObservationResult,
     SkillControl,
     SkillStateUpdate,
     StepCommand,
@@ -163,6 +165,27 @@ def test_accompanying_verifies_right_before_fetch_even_when_confident() -> None:
     h.send(topics.KNOWLEDGE_DELTA, delta(10.0, change("refreshed", BOOK_AT, 10.0)))
     assert states(h)[-1] == ("p1.1", StepState.STARTED)
     assert len(h.goals()) == 1
+
+
+def test_a_verify_no_scan_could_do_lets_the_step_act_on_its_belief() -> None:
+    h = make("fetch", AccompanyingScheme(), CONFIDENT)
+    h.at(10.0)
+    dispatch(h, FETCH)
+    assert h.goals() == []
+    outcome = ObservationOutcome(
+        "verify-1",
+        ObservationKind.VERIFY,
+        BOOK_AT,
+        ObservationResult.UNOBSERVABLE,
+        10.0,
+        ("shelf_2",),
+        None,
+        "shelf_2 not covered by 4 scans from its viewpoints",
+    )
+    h.send(topics.OBSERVATION_OUTCOME, outcome, sender="observation_exec.verify")
+    assert states(h)[-1] == ("p1.1", StepState.STARTED)
+    [goal] = h.goals()
+    assert goal.goal == PickGoal(object="book_2", place="shelf_2", nominal_s=25.0)
 
 
 def test_reactive_acts_on_a_stale_fact() -> None:

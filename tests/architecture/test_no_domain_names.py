@@ -63,7 +63,7 @@ LIBRARY_WORDS = frozenset(
 LIBRARY_LITERALS = frozenset({"on", "place"})
 # (file relative to the checkout, spelling as written in the source) -> why it is allowed.
 ALLOWED: dict[tuple[str, str], str] = {
-    ("activeobs/knowledge/store.py", "TABLE"): "the SQL keyword of CREATE TABLE in the schema",
+    ("activeobs/runtime/durable.py", "TABLE"): "the SQL keyword of CREATE TABLE in the schema",
     ("activeobs/robot/skills.py", '"place"'): (
         "the wire tag of PlaceGoal, the robot's generic put-down skill (the pair of pick); "
         "a name of the robot interface, not of a domain's behavior"
