@@ -19,6 +19,7 @@ import numpy.typing as npt
 from activeobs.agents.knowledge_view import KnowledgeView
 from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import ObservationGoal, ObservationKind, TaskStep
+from activeobs.domain.facts import Fact
 from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillResult, SkillState
@@ -43,6 +44,10 @@ from activeobs.runtime.messages import (
 from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme
 from activeobs.world.pose import Pose2D
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.intp]
+_Tiers = tuple[tuple[tuple[str, Fact], ...], ...]
 
 AT_VIEWPOINT_M = 0.05
 # Scans of one verify that did not cover its place: after the first, the robot drives to the
@@ -118,6 +123,8 @@ class ObservationExecAgent(Agent):
         self._threshold = threshold
         self._max_detour_s = max_detour_s
         self._viewpoint_cache: dict[tuple[str, ...], _Viewpoints] = {}
+        # Per search: its goal, and each tier's places with the fact each would refute.
+        self._tier_cache: dict[str, tuple[ObservationGoal, _Tiers]] = {}
         self._uncovered: dict[tuple[str, str], int] = {}  # (obs_id, place) -> scans that missed
         self._limit_s = limit_s
         self._period_s = trigger_period_s
@@ -217,22 +224,34 @@ class ObservationExecAgent(Agent):
         if goal.kind is ObservationKind.VERIFY:
             return list(goal.places)
         scanned = self._scanned.get(goal.obs_id, set())
-        observable = self._observables[goal.target.predicate]
-        obj = observable.object_of(goal.target)
         now = self.now_s()
         trusted = self._scheme.uses_negative_knowledge and goal.trust_negatives
-        for tier in (goal.places, goal.fallback):
-            places = []
-            for place in tier:
-                if place in scanned:
-                    continue
-                fact = observable.fact(obj, place)
-                if trusted and self._view.known_absent(fact, now, self._threshold):
-                    continue
-                places.append(place)
+        for tier in self._tiers(goal):
+            places = [
+                place
+                for place, fact in tier
+                if place not in scanned
+                and not (trusted and self._view.known_absent(fact, now, self._threshold))
+            ]
             if places:
                 return places
         return []
+
+    def _tiers(self, goal: ObservationGoal) -> _Tiers:
+        """The search's places, tier by tier, each with its fact (built once per goal)."""
+        cached = self._tier_cache.get(goal.obs_id)
+        if cached is not None and cached[0] is goal:
+            return cached[1]
+        if len(self._tier_cache) > 256:
+            self._tier_cache.clear()
+        observable = self._observables[goal.target.predicate]
+        obj = observable.object_of(goal.target)
+        tiers = tuple(
+            tuple((place, observable.fact(obj, place)) for place in tier)
+            for tier in (goal.places, goal.fallback)
+        )
+        self._tier_cache[goal.obs_id] = (goal, tiers)
+        return tiers
 
     def wants_idle(self) -> bool:
         return bool(self._pending) and self._run is None and self._request is None
@@ -278,10 +297,11 @@ class ObservationExecAgent(Agent):
         direct_s = self._map.travel_s(pose, goal_pose)
         # Straight-line bounds first, then exact path queries in order of the bound, stopping
         # as soon as no remaining candidate can beat the best found.
-        bounded: list[tuple[float, int, str, str, Pose2D, float]] = []
         speed_mps = self._map.max_speed_mps
         here = np.array([pose.x_m, pose.y_m])
         there = np.array([goal_pose.x_m, goal_pose.y_m])
+        kept: list[tuple[str, _Viewpoints, IntArray]] = []
+        lowers: list[FloatArray] = []
         for goal in self._pending.values():
             if self._retry_at_s.get(goal.obs_id, -math.inf) > now_s:
                 continue
@@ -299,27 +319,30 @@ class ObservationExecAgent(Agent):
             keep = lower <= self._max_detour_s
             if self._limit_s is not None:
                 keep &= lower_to + candidates.work_s <= self._limit_s
-            for i in np.flatnonzero(keep):
-                bounded.append(
-                    (
-                        float(lower[i]),
-                        len(bounded),
-                        goal.obs_id,
-                        candidates.places[i],
-                        candidates.poses[i],
-                        float(candidates.work_s[i]),
-                    )
-                )
-        bounded.sort()
+            index = np.flatnonzero(keep)
+            if index.size:
+                kept.append((goal.obs_id, candidates, index))
+                lowers.append(lower[index])
+        if not kept:
+            return None
+        # In order of the bound, ties in the order found (a stable sort).
+        all_lower = np.concatenate(lowers)
+        owner = np.repeat(np.arange(len(kept)), [len(i) for _, _, i in kept])
+        position = np.concatenate([np.arange(len(i)) for _, _, i in kept])
         best: Opportunity | None = None
         tried: dict[str, int] = {}
-        for lower, _, obs_id, place, vp, work_s in bounded:
-            if best is not None and lower >= best.detour_s:
+        for k in np.argsort(all_lower, kind="stable"):
+            lower_k = float(all_lower[k])
+            if best is not None and lower_k >= best.detour_s:
                 break
+            obs_id, candidates, index = kept[owner[k]]
+            i = int(index[position[k]])
+            place = candidates.places[i]
             # Viewpoints of one place are close together: the best few bounds decide.
             tried[place] = tried.get(place, 0) + 1
             if tried[place] > EXACT_PER_PLACE:
                 continue
+            vp, work_s = candidates.poses[i], float(candidates.work_s[i])
             travel_s = self._map.travel_s(pose, vp)
             if self._limit_s is not None and travel_s + work_s > self._limit_s:
                 continue

@@ -17,7 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch, Rectangle
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import MaxNLocator, NullLocator
 
 from activeobs.experiments.benchmark import (
     REFERENCE_SCHEME,
@@ -35,6 +35,9 @@ OUTCOME_COLOURS = {
     Outcome.CAPPED: "#a6a6d9",
     Outcome.CRASHED: "#e41a1c",
 }
+
+
+_RATIO_TICKS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0)
 
 
 def _ordered(schemes: Sequence[str]) -> list[str]:
@@ -89,14 +92,21 @@ def _ratio_panel(
         if interval.low is not None and interval.high is not None:
             ax.plot([interval.low, interval.high], [y + 0.36, y + 0.36], color="black", lw=2.2)
         ax.plot([interval.mean], [y + 0.36], marker="|", color="black", ms=9, mew=2)
+        # Above the mean, where the data are dense, not past the longest whisker.
         ax.annotate(
-            f"{interval.mean:.2f} (n={interval.n})",
-            (max(values), y),
-            xytext=(6, 0),
+            f"mean {interval.mean:.2f} (n={interval.n})",
+            (interval.high if interval.high is not None else interval.mean, y + 0.36),
+            xytext=(5, 0),
             textcoords="offset points",
             va="center",
             fontsize=8,
         )
+    # Ratios are skewed (a few layouts cost several times the oracle's): a log axis keeps the
+    # bulk near 1 readable.
+    ax.set_xscale("log")
+    ticks = [t for t in _RATIO_TICKS if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+    ax.xaxis.set_minor_locator(NullLocator())
     ax.set_yticks(range(len(schemes)), list(reversed(schemes)))
     ax.set_ylim(-0.7, len(schemes) - 0.3)
     label = "Time" if what == "time" else "Path length"
@@ -154,7 +164,7 @@ def benchmark_figure(records: Sequence[BenchmarkRecord], *, title: str = "") -> 
     heading = title or f"Randomized benchmark: {layouts} layouts"
     fig.suptitle(
         f"{heading}. Dots: one layout where the scheme and the oracle both succeeded; "
-        "bar: mean and 95 % interval",
+        "box: quartiles; black bar: mean and 95 % interval",
         fontsize=10.5,
     )
     return fig

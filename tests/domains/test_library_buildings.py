@@ -39,3 +39,18 @@ def test_book_and_task_counts_can_be_chosen() -> None:
 def test_a_building_needs_a_shelf_and_a_table() -> None:
     with pytest.raises(ValueError, match="at least 2"):
         grid_building(1, seed=0)
+
+
+def test_moved_books_are_elsewhere_than_their_stale_prior() -> None:
+    plain = grid_building(60, seed=2, n_books=20, n_tasks=6)
+    scenario = grid_building(60, seed=2, n_books=20, n_tasks=6, moved=3)
+    check_scenario(scenario)
+    believed = {p.fact: p for p in scenario.knowledge.prior}
+    for before, after in zip(plain.objects, scenario.objects, strict=True):
+        prior = believed[f"on({before.name}, {before.at})"]
+        if before.name in ("book_1", "book_2", "book_3"):
+            assert after.at != before.at and after.at.startswith("shelf_")
+            assert prior.age_s == 900.0
+        else:
+            assert after.at == before.at and prior.age_s == 0.0
+    assert scenario.tasks == plain.tasks
