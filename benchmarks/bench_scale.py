@@ -4,10 +4,12 @@ Each world runs in a fresh process (imports, map and domain set-up included in t
 as a user's `activeobs run` would), with readers having moved some of the wanted books to
 other shelves 15 minutes before the run, so the robot verifies, searches and replans. For each
 world it prints the wall time, simulated over wall time, the planner's time per call (median
-and maximum), the path planner's time per uncached query (median and p99) and per batched
-travel-cost call, and the peak memory of the process.
+and maximum), the path planner's time per uncached query (median and p99: a
+query from a pose it has not seen, such as the moving robot's), and the peak memory of the
+process.
 
-    python benchmarks/bench_scale.py [--worlds library-200 building-1000] [--planner NAME]
+    python benchmarks/bench_scale.py [--worlds places-200 library-200 building-1000]
+        [--schemes active reactive accompanying oracle] [--planner NAME]
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from typing import Any
 
 # name -> (places, books (None: one per shelf), deliveries, moved books)
 WORLDS: dict[str, tuple[int, int | None, int, int]] = {
+    "places-200": (200, None, 3, 1),
     "library-200": (200, 100, 60, 10),
     "building-1000": (1000, None, 10, 3),
 }
@@ -47,32 +50,56 @@ class _Timer:
         return timed
 
 
+# (header, result key, width, format)
+COLUMNS = (
+    ("world", "world", -14, ""),
+    ("scheme", "scheme", -13, ""),
+    ("objs", "objects", 5, ""),
+    ("tasks", "tasks", 5, ""),
+    ("wall s", "wall_s", 7, ".1f"),
+    ("sim s", "sim_s", 7, ".0f"),
+    ("x real", "x_real", 7, ".0f"),
+    ("plans", "plans", 5, ""),
+    ("plan med s", "plan_median_s", 10, ".3f"),
+    ("plan max s", "plan_max_s", 10, ".3f"),
+    ("queries", "queries", 7, ""),
+    ("q med ms", "query_median_ms", 8, ".2f"),
+    ("q p99 ms", "query_p99_ms", 8, ".2f"),
+    ("peak MiB", "peak_mib", 8, ".0f"),
+)
+
+
+def _cell(value: Any, width: int, spec: str) -> str:
+    """Right-aligned in `width`, left-aligned in `-width`."""
+    return f"{value:{'<' if width < 0 else '>'}{abs(width)}{spec}}"
+
+
 def percentile(samples: list[float], q: float) -> float:
     ordered = sorted(samples)
     return ordered[min(len(ordered) - 1, max(0, round(q * (len(ordered) - 1))))]
 
 
-def one_world(name: str, planner: str) -> dict[str, Any]:
+def one_world(name: str, planner: str, scheme: str) -> dict[str, Any]:
     """Runs in the child process: one active run, measured."""
     start = time.perf_counter()
     from activeobs.domains.library.buildings import grid_building
     from activeobs.experiments.run import RunContext, run_scenario
     from activeobs.world.paths import PathPlanner
 
-    queries, batches = _Timer([]), _Timer([])
+    queries = _Timer([])
     PathPlanner._plan_uncached = queries.wrap(PathPlanner._plan_uncached)  # type: ignore[method-assign]
-    PathPlanner._matrix = batches.wrap(PathPlanner._matrix)  # type: ignore[method-assign]
 
     places, books, tasks, moved = WORLDS[name]
     scenario = grid_building(places, seed=SEED, n_books=books, n_tasks=tasks, moved=moved)
     context = RunContext.for_scenario(scenario, planner=planner)
     run = run_scenario(
-        scenario, "active", context=context, trace_feedback=False, max_time_s=MAX_TIME_S
+        scenario, scheme, context=context, trace_feedback=False, max_time_s=MAX_TIME_S
     )
     wall_s = time.perf_counter() - start
     plans = list(run.planning_times_s) or [0.0]
     return {
         "world": name,
+        "scheme": scheme,
         "places": places,
         "objects": len(scenario.objects),
         "tasks": len(scenario.tasks),
@@ -86,8 +113,6 @@ def one_world(name: str, planner: str) -> dict[str, Any]:
         "queries": len(queries.samples_s),
         "query_median_ms": 1e3 * statistics.median(queries.samples_s or [0.0]),
         "query_p99_ms": 1e3 * percentile(queries.samples_s or [0.0], 0.99),
-        "batches": len(batches.samples_s),
-        "batch_median_ms": 1e3 * statistics.median(batches.samples_s or [0.0]),
         "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
 
@@ -96,36 +121,42 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--worlds", nargs="+", choices=sorted(WORLDS), default=list(WORLDS))
     parser.add_argument("--planner", default="ortools-routing")
+    parser.add_argument("--schemes", nargs="+", default=["active"])
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(one_world(args.one, args.planner)))
+        print(json.dumps(one_world(args.one, args.planner, args.schemes[0])))
         return
-    print(f"active scheme, planner {args.planner}, seed {SEED}, one fresh process per world")
+    print(f"planner {args.planner}, seed {SEED}, one fresh process per world and scheme")
     print(
-        f"{'world':<14} {'objs':>5} {'tasks':>5} {'wall s':>7} {'sim s':>7} {'x real':>7} "
-        f"{'plans':>5} {'plan med s':>10} {'plan max s':>10} {'queries':>7} "
-        f"{'q med ms':>8} {'q p99 ms':>8} {'batch ms':>8} {'peak MiB':>8}  outcome, delivered"
+        " ".join(_cell(label, width, "") for label, _, width, _ in COLUMNS), " outcome, delivered"
     )
-    for name in args.worlds:
+    for name, scheme in ((w, s) for w in args.worlds for s in args.schemes):
         child = subprocess.run(
-            [sys.executable, __file__, "--one", name, "--planner", args.planner],
+            [
+                sys.executable,
+                __file__,
+                "--one",
+                name,
+                "--planner",
+                args.planner,
+                "--schemes",
+                scheme,
+            ],
             capture_output=True,
             text=True,
             check=False,
         )
         if child.returncode != 0:
-            print(f"{name:<14} failed: {child.stderr.strip().splitlines()[-1:]}", flush=True)
+            print(
+                f"{name:<14} {scheme:<13} failed: {child.stderr.strip().splitlines()[-1:]}",
+                flush=True,
+            )
             continue
         r = json.loads(child.stdout.strip().splitlines()[-1])
-        print(
-            f"{name:<14} {r['objects']:>5} {r['tasks']:>5} {r['wall_s']:>7.1f} {r['sim_s']:>7.0f} "
-            f"{r['sim_s'] / r['wall_s']:>7.0f} {r['plans']:>5} {r['plan_median_s']:>10.3f} "
-            f"{r['plan_max_s']:>10.3f} {r['queries']:>7} {r['query_median_ms']:>8.2f} "
-            f"{r['query_p99_ms']:>8.2f} {r['batch_median_ms']:>8.1f} {r['peak_mib']:>8.0f}  "
-            f"{r['outcome']} {r['delivered']}",
-            flush=True,
-        )
+        r["x_real"] = r["sim_s"] / r["wall_s"]
+        cells = (_cell(r[key], width, spec) for _, key, width, spec in COLUMNS)
+        print(" ".join(cells), f" {r['outcome']} {r['delivered']}", flush=True)
 
 
 if __name__ == "__main__":
