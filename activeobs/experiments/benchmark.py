@@ -22,6 +22,7 @@ import csv
 import io
 import json
 import math
+import os
 import statistics
 import traceback
 from collections.abc import Callable, Sequence
@@ -36,7 +37,7 @@ import activeobs
 from activeobs import __version__
 from activeobs.core.atomic import write_bytes_atomic, write_text_atomic
 from activeobs.core.errors import ActiveObsError
-from activeobs.experiments.experiment import RunKey, run_path, trace_path
+from activeobs.experiments.experiment import RunKey, die_with_parent, run_path, trace_path
 from activeobs.experiments.metrics import RunMetrics
 from activeobs.experiments.random_worlds import DEFAULT_PROFILE, WorldProfile, random_library
 from activeobs.runtime.outcome import Outcome
@@ -322,8 +323,10 @@ def _run_in_pool(
     progress: ProgressCallback | None,
 ) -> None:
     # As in experiment._run_in_pool: the platform's start method (fork on Linux), so callers
-    # should run no other thread meanwhile.
-    pool = ProcessPoolExecutor(max_workers=jobs)
+    # should run no other thread meanwhile. Workers die with us, even on SIGKILL.
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, initializer=die_with_parent, initargs=(os.getpid(),)
+    )
     try:
         futures: dict[Future[None], int] = {
             pool.submit(

@@ -2,7 +2,8 @@
 
 Each failure class is reproduced on a finished experiment: a result file swapped for another
 seed's or scheme's, truncated or garbage; a trace deleted, cut at a line boundary or emptied;
-lines of a trace that are not trace records; and a SIGKILL of `experiment --jobs 2`."""
+lines of a trace that are not trace records; and a SIGKILL of `experiment --jobs 2` or of
+`benchmark random --jobs 2`."""
 
 from __future__ import annotations
 
@@ -387,12 +388,19 @@ def _alive(pids: set[int]) -> set[int]:
     return {p for p in pids if p in table and table[p][1] != "Z"}
 
 
+_POOLED = {
+    "experiment": ("experiment", "warehouse", "--runs", "3", "--schemes", "active,reactive"),
+    "benchmark": ("benchmark", "random", "--layouts", "8", "--seed", "1"),
+}
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal: Linux")
-def test_sigkill_of_experiment_jobs_2_leaves_no_worker_alive(tmp_path: Path) -> None:
+@pytest.mark.parametrize("command_name", sorted(_POOLED))
+def test_sigkill_of_jobs_2_leaves_no_worker_alive(tmp_path: Path, command_name: str) -> None:
     out = tmp_path / "exp"
     command = [
-        *(sys.executable, "-m", "activeobs.cli", "experiment", "warehouse", "--runs", "3"),
-        *("--jobs", "2", "--schemes", "active,reactive", "--out", str(out), "--no-figures"),
+        *(sys.executable, "-m", "activeobs.cli", *_POOLED[command_name]),
+        *("--jobs", "2", "--out", str(out), "--no-figures"),
     ]
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
