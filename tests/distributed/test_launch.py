@@ -245,8 +245,10 @@ def _agent_pids(workdir: Path) -> list[int]:
 
 @pytest.fixture
 def launcher(tmp_path: Path) -> Iterator[subprocess.Popen[bytes]]:
+    # The warehouse: its distributed run lasts many seconds, so Ctrl-C lands mid-run (the
+    # library's can end in about a second, before the signal).
     proc = subprocess.Popen(
-        [sys.executable, "-m", "activeobs.cli", "launch", "library", "--workdir", str(tmp_path)],
+        [sys.executable, "-m", "activeobs.cli", "launch", "warehouse", "--workdir", str(tmp_path)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         start_new_session=True,  # as in a terminal of its own: nothing else gets the signal
@@ -265,10 +267,10 @@ def test_ctrl_c_stops_every_process_within_5_s(
     launcher: subprocess.Popen[bytes], tmp_path: Path
 ) -> None:
     assert launcher.stderr is not None
-    line = launcher.stderr.readline()  # "10 agents up in ... s; running"
+    line = launcher.stderr.readline()  # "9 agents up in ... s; running"
     assert b"agents up" in line, line
     ours = [*_agent_pids(tmp_path), *_children(launcher.pid)]  # the agents, the fork server
-    assert len(ours) == 11 and all(_running(pid) for pid in ours)
+    assert len(ours) == int(line.split()[0]) + 1 and all(_running(pid) for pid in ours)
     launcher.send_signal(signal.SIGINT)  # to the launcher only: it must stop the others
     deadline = time.monotonic() + 5.0
     while (launcher.poll() is None or any(_running(p) for p in ours)) and (
