@@ -20,22 +20,9 @@ import ast
 from collections.abc import Iterator
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.architecture.packages import CORE_PACKAGES, REPO
+
 PACKAGE = REPO / "activeobs"
-CORE_PACKAGES = (
-    "agents",
-    "knowledge",
-    "schemes",
-    "runtime",
-    "domain",
-    "planning",
-    "sim",
-    "world",
-    "robot",
-    "core",
-    "transport",
-    "distributed",
-)
 # (importing package, imported package it must not reach)
 FORBIDDEN = (
     ("activeobs.planning", "activeobs.domains"),

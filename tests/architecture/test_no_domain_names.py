@@ -27,21 +27,8 @@ import tokenize
 from collections.abc import Collection
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-CORE_PACKAGES = (
-    "agents",
-    "knowledge",
-    "schemes",
-    "runtime",
-    "domain",
-    "planning",
-    "sim",
-    "world",
-    "robot",
-    "core",
-    "transport",
-    "distributed",
-)
+from tests.architecture.packages import CORE_PACKAGES, REPO
+
 LIBRARY_WORDS = frozenset(
     {
         "book",
