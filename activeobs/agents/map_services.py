@@ -66,9 +66,13 @@ class FloorPlanServices:
         self._turn_radps = estimator.motion.angular_speed_radps
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario, *, scan_s: float = 0.0) -> FloorPlanServices:
+    def from_scenario(
+        cls, scenario: Scenario, *, scan_s: float = 0.0, planner: PathPlanner | None = None
+    ) -> FloorPlanServices:
+        """`planner`: a path planner of this scenario's map and robot radius to share."""
         floorplan = FloorPlan.from_scenario(scenario)
-        planner = PathPlanner(floorplan, scenario.robot.radius_m)
+        if planner is None:
+            planner = PathPlanner(floorplan, scenario.robot.radius_m)
         motion = MotionModel.from_scenario(scenario.robot)
         camera = CameraModel.from_scenario(scenario.camera)
         sampled = Viewpoints(floorplan, camera, planner)

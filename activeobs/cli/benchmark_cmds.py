@@ -129,9 +129,9 @@ RANDOM_HELP = "\n\n".join(
         "Run every scheme on random libraries (seeds SEED..SEED+LAYOUTS-1) and compare them "
         "with the oracle.",
         "Writes each layout's scenario (layouts/), every run's record and trace (runs/, "
-        "traces/), summary.csv, table.txt and figures/benchmark.png|svg into OUT; an existing "
-        "folder resumes and never redoes a finished run. A run that raises is recorded as "
-        "crashed, and the benchmark goes on.",
+        "traces/), summary.csv, table.txt and figures/benchmark.png (and .svg with --svg) "
+        "into OUT; an existing folder resumes and never redoes a finished run. A run that "
+        "raises is recorded as crashed, and the benchmark goes on.",
         "Exit code: 0 when every run finished (succeeded, or failed with its reasons); 5 when "
         "a run crashed, else 3 when a run stalled, else 4 when a run was still working at its "
         "time cap (a stall); 2 for a bad option or output folder.",
@@ -157,6 +157,7 @@ def random_benchmark(
         str, typer.Option(help=f"Generator profile: {', '.join(PROFILES)}.")
     ] = "default",
     figures: Annotated[bool, typer.Option(help="Make the figure at the end.")] = True,
+    svg: Annotated[bool, typer.Option(help="Write the figure as SVG too.")] = False,
 ) -> None:
     """Run every scheme on random libraries and compare them with the oracle (see RANDOM_HELP)."""
     with user_errors():
@@ -215,7 +216,8 @@ def random_benchmark(
         if figures:
             from activeobs.viz.benchmark_figure import save_benchmark_figure
 
-            written = save_benchmark_figure(records, out, title=title)
+            formats = ("png", "svg") if svg else ("png",)
+            written = save_benchmark_figure(records, out, title=title, formats=formats)
             console.print(f"figures: {', '.join(map(str, written))}", markup=False, soft_wrap=True)
     code = exit_code(records)
     if code:

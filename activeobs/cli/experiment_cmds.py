@@ -133,6 +133,7 @@ def experiment(
     ] = None,
     jobs: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 1,
     figures: Annotated[bool, typer.Option(help="Make the figures at the end.")] = True,
+    svg: Annotated[bool, typer.Option(help="Write the figures as SVG too (PNG always).")] = False,
 ) -> None:
     """Run each scheme several times, print the comparison table, write results and figures.
 
@@ -188,7 +189,7 @@ def experiment(
         if figures:
             from activeobs.viz.figures import make_figures
 
-            written = make_figures(out)
+            written = make_figures(out, formats=("png", "svg") if svg else ("png",))
             console.print(
                 f"figures: {out}/figures/ ({len(written)} files)", markup=False, soft_wrap=True
             )
@@ -211,12 +212,13 @@ def unsuccessful_runs(records: list[RunRecord]) -> list[str]:
 
 def plot(
     folder: Annotated[Path, typer.Argument(help="An experiment output folder.")],
+    svg: Annotated[bool, typer.Option(help="Write the figures as SVG too (PNG always).")] = False,
 ) -> None:
     """Remake the figures of an experiment from its result files."""
     from activeobs.viz.figures import make_figures
 
     with user_errors():
-        written = make_figures(folder)
+        written = make_figures(folder, formats=("png", "svg") if svg else ("png",))
     for path in written:
         typer.echo(str(path))
 

@@ -42,6 +42,7 @@ from activeobs.domain.specs import (
     Parameter,
     TaskBehaviorSpec,
 )
+from activeobs.planning.up_setup import import_engines
 from activeobs.scenario.problems import Problem as FieldProblem
 from activeobs.scenario.problems import format_loc
 from activeobs.scenario.schema_errors import translate_errors
@@ -321,6 +322,7 @@ def _parse_template(path: Path, pddl_text: str) -> Problem:
     increases into an action-cost metric (it only does so when a problem minimizes it)."""
     from unified_planning.io import PDDLReader
 
+    import_engines()  # before the reader makes the environment, which imports them
     match = _DOMAIN_NAME.search(pddl_text)
     if match is None:
         raise DomainError(path / DOMAIN_FILE, ["no (define (domain NAME) ...) found"])

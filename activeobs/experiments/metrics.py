@@ -45,6 +45,10 @@ class RunMetrics(msgspec.Struct, frozen=True):
     undone: tuple[str, ...] = ()
 
 
+# The message types the metrics read: a trace's other records can be left undecoded.
+METRIC_MESSAGE_TYPES = ("behavior_event", "task_done", "task_sequence", "run_finished")
+
+
 @dataclass
 class _Interval:
     category: str

@@ -19,7 +19,7 @@ from activeobs.domain.behaviors import ObservationKind
 from activeobs.domain.facts import Fact
 from activeobs.domain.interface import Domain
 from activeobs.domain.specs import Observable
-from activeobs.experiments.metrics import RunMetrics, compute_metrics
+from activeobs.experiments.metrics import METRIC_MESSAGE_TYPES, RunMetrics, compute_metrics
 from activeobs.knowledge.base import KnowledgeBase, Source
 from activeobs.knowledge.decay import ExponentialDecay
 from activeobs.runtime.agent import Agent
@@ -41,13 +41,16 @@ if TYPE_CHECKING:
     from activeobs.agents.task_decision import TaskDecisionAgent
     from activeobs.planning.cache import PlanMemo
     from activeobs.planning.engines import TaskPlanner
+    from activeobs.sim.backend import SimBackend
 
 CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
 
 class RunContext:
-    """What the runs of one scenario share within a process: the map's viewpoints and paths,
-    the parsed domain, and a planner whose memo spares identical planning calls.
+    """What the runs of one scenario share within a process: the simulator (reset for each
+    run, as a Gymnasium environment), the map's viewpoints and paths (the simulator's own path
+    planner when the agents' map is built after it), the parsed domain, and a planner whose
+    memo spares identical planning calls.
 
     Each part is built on first use, so a process that hosts one agent builds only what that
     agent needs; parts given to the constructor are used as they are.
@@ -68,18 +71,32 @@ class RunContext:
         self._domain = domain
         self._planner = planner
         self._memo: PlanMemo | None = None
+        self._simulator: SimBackend | None = None
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, *, planner: str | None = None) -> RunContext:
         """`planner`: a planner name; default: the scenario's."""
         return cls(scenario, planner_name=planner)
 
+    def simulator(self) -> SimBackend:
+        """The scenario's simulator, built on the first call; the caller resets it."""
+        if self._simulator is None:
+            from activeobs.sim.registry import make
+
+            self._simulator = make(self.scenario.simulator, self.scenario)
+        return self._simulator
+
     @property
     def services(self) -> FloorPlanServices:
         if self._services is None:
             from activeobs.agents.map_services import FloorPlanServices
+            from activeobs.sim.world_sim import WorldSim
 
-            self._services = FloorPlanServices.from_scenario(self.scenario)
+            # The built-in simulator plans on the same map with the same robot radius: one
+            # path planner (and one cache) for both, half the set-up of a large map.
+            sim = self._simulator
+            paths = sim.planner if isinstance(sim, WorldSim) else None
+            self._services = FloorPlanServices.from_scenario(self.scenario, planner=paths)
         return self._services
 
     @property
@@ -346,12 +363,15 @@ def run_scenario(
     reproducible to the byte. An agent that raises ends the run as CRASHED with the error in
     its reason, unless `record_crash` is False: then the error propagates.
     """
-    from activeobs.sim.registry import make
-
     chosen = get_scheme(scheme) if isinstance(scheme, str) else scheme
     run_seed = scenario.seed if seed is None else seed
     context = context or RunContext.for_scenario(scenario)
-    sim = make(scenario.simulator, scenario)
+    if context.scenario is scenario or context.scenario == scenario:
+        sim = context.simulator()
+    else:  # a context shared with a variant of the scenario: its simulator is another's
+        from activeobs.sim.registry import make
+
+        sim = make(scenario.simulator, scenario)
     sim.reset(seed=run_seed)
 
     clock: VirtualClock | WallClock = (
@@ -392,7 +412,7 @@ def run_scenario(
         # A bug, not a result: recorded with what was traced up to it, so that a batch of
         # runs goes on and the crash is counted and can be read.
         outcome = RunOutcome(None, clock.now_s(), bus.delivered, f"crashed: {exc}", Outcome.CRASHED)
-    records = recorder.records()
+    records = recorder.records(METRIC_MESSAGE_TYPES)
     recorder.close(outcome.end_s, outcome.outcome.value)  # the trace is whole: say so, last
     metrics = compute_metrics(
         records,

@@ -65,6 +65,16 @@ class RunOutcome:
         return self.outcome is Outcome.SUCCEEDED
 
 
+_HOOKS = ("tick", "idle")
+
+
+def _overrides(agent: Agent, hook: str) -> bool:
+    """Whether `agent` changes what the runtime's `hook` does (tick, idle, begin_tick,
+    begin_idle), itself or through its `on_` hook."""
+    names = (hook,) if hook.startswith("begin_") else (hook, f"on_{hook}", f"begin_{hook}")
+    return any(getattr(type(agent), n) is not getattr(Agent, n) for n in names)
+
+
 @contextmanager
 def _naming(agent: Agent, hook: str) -> Iterator[None]:
     try:
@@ -94,6 +104,12 @@ class Runtime:
         self._clock = clock
         self._bus = bus
         self._agents = agents
+        # Agents whose tick (idle) can do anything, in order: the others keep Agent's no-op
+        # hooks, and skipping them is a fifth of an in-process run's time.
+        self._acting = {hook: [a for a in agents if _overrides(a, hook)] for hook in _HOOKS}
+        self._concurrent = {
+            hook: any(_overrides(a, f"begin_{hook}") for a in agents) for hook in _HOOKS
+        }
         self._world = world
         self._tick_s = tick_s
         self._max_time_s = max_time_s
@@ -202,10 +218,21 @@ class Runtime:
         """Tick (or idle) every agent in order. Agents in other processes are started first
         and completed in order, which gives the same messages as one after the other: agents
         share nothing, and what they publish is only queued."""
-        current = self._agents[0]
+        agents = self._acting[hook]
+        if not agents:
+            return
+        current = agents[0]
         try:
+            if not self._concurrent[hook]:
+                for agent in agents:
+                    current = agent
+                    if hook == "tick":
+                        agent.tick(now_s)
+                    else:
+                        agent.idle(now_s)
+                return
             started = []
-            for agent in self._agents:
+            for agent in agents:
                 current = agent
                 begun = agent.begin_tick(now_s) if hook == "tick" else agent.begin_idle(now_s)
                 started.append((agent, begun))

@@ -95,9 +95,18 @@ class TraceRecorder:
         lines = self._lines if self._end is None else [*self._lines, self._end]
         return b"".join(line + b"\n" for line in lines)
 
-    def records(self) -> list[dict[str, Any]]:
-        """The message records, without the closing record."""
-        return [json.loads(line) for line in self._lines]
+    def records(self, types: Iterable[str] | None = None) -> list[dict[str, Any]]:
+        """The message records, without the closing record; with `types`, only (at least)
+        those whose message has one of these type tags: the caller checks `msg["type"]`."""
+        lines = self._lines
+        if types is not None:
+            # A tag inside a string value has its quotes escaped, so this keeps every record
+            # of those types, and a few more at most (a nested message of that type).
+            tags = [b'"type":' + _ENCODER.encode(t) for t in types]
+            lines = [line for line in lines if any(tag in line for tag in tags)]
+        # One decode of our own lines as a JSON array, faster than one per line.
+        decoded: list[dict[str, Any]] = msgspec.json.decode(b"[" + b",".join(lines) + b"]")
+        return decoded
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,10 @@ KIND_COLOURS = {"task": "#4daf4a", "verify": "#377eb8", "search": "#e41a1c", "ot
 PATH_COLOUR = "#2b2b2b"
 END_COLOUR = "#111111"
 
-FORMATS = ("png", "svg")
+# PNG by default; SVG (for papers: vector, text kept as text) on request, since drawing each
+# format again costs as much as a third of the default experiment's figures.
+FORMATS = ("png",)
+ALL_FORMATS = ("png", "svg")
 DPI = 130
 
 # Marker sizes for the library's 16 m x 10 m room; other rooms scale them by their diagonal.
@@ -774,7 +777,11 @@ def timeline_figure(
 def save_figure(
     fig: Figure, out_dir: Path, stem: str, formats: Sequence[str] = FORMATS
 ) -> list[Path]:
-    """Write `fig` as <stem>.<format> for each format, each file atomically."""
+    """Write `fig` as <stem>.<format> for each format, each file atomically, and remove a
+    <stem> file of another format left by an earlier call: it would show older results."""
+    unknown = [f for f in formats if f not in ALL_FORMATS]
+    if unknown:
+        raise ValueError(f"figure formats: expected some of {ALL_FORMATS}, got {unknown}")
     written: list[Path] = []
     # Fixed SVG ids (same results, same bytes) and text kept as text (smaller, faster SVG).
     with rc_context({"svg.hashsalt": "activeobs", "svg.fonttype": "none"}):
@@ -784,6 +791,9 @@ def save_figure(
             metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
             fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
             written.append(write_bytes_atomic(out_dir / f"{stem}.{fmt}", buffer.getvalue()))
+    for fmt in ALL_FORMATS:
+        if fmt not in formats:
+            (out_dir / f"{stem}.{fmt}").unlink(missing_ok=True)
     return written
 
 

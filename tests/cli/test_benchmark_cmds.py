@@ -111,7 +111,7 @@ def test_writes_layouts_runs_traces_summary_table_and_figure(bench: tuple[Path, 
     assert sorted(p.stem for p in (out / "traces").iterdir()) == stems
     assert (out / "summary.csv").read_text().count("\n") == len(stems) + 1
     assert (out / "figures" / "benchmark.png").stat().st_size > 10_000
-    assert (out / "figures" / "benchmark.svg").is_file()
+    assert not (out / "figures" / "benchmark.svg").exists()  # only with --svg
     assert json.loads((out / "benchmark.json").read_text())["profile"] == "tiny"
     assert not [p for p in out.rglob(".*") if p.is_file()]  # no temporary file left
     # The experiment's reader takes the records too.

@@ -13,6 +13,7 @@ from activeobs.cli.main import app
 runner = CliRunner()
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 MISSING_BOOK = str(SCENARIOS / "missing_book.yaml")
+FIGURE_STEMS = ("trajectories", "path_time", "step_times", "timeline")
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +71,7 @@ def test_plot_remakes_the_figures_from_the_result_files(
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     before = {p.name: p.read_bytes() for p in (copy / "figures").iterdir()}
-    assert len(before) == 8
+    assert sorted(before) == sorted(f"{stem}.png" for stem in FIGURE_STEMS)
     shutil.rmtree(copy / "figures")
 
     result = runner.invoke(app, ["plot", str(copy)])
@@ -78,6 +79,24 @@ def test_plot_remakes_the_figures_from_the_result_files(
     assert result.exit_code == 0, result.output
     assert sorted(Path(line).name for line in result.stdout.split()) == sorted(before)
     assert {p.name: p.read_bytes() for p in (copy / "figures").iterdir()} == before
+
+
+def test_plot_svg_adds_svg_files_and_png_alone_removes_them_again(
+    experiment: tuple[Path, str], tmp_path: Path
+) -> None:
+    out, _ = experiment
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    png = {p.name: p.read_bytes() for p in (copy / "figures").iterdir()}
+
+    assert runner.invoke(app, ["plot", str(copy), "--svg"]).exit_code == 0
+    names = sorted(p.name for p in (copy / "figures").iterdir())
+    assert names == sorted([*png, *(f"{stem}.svg" for stem in FIGURE_STEMS)])
+    assert all(b"<svg" in (copy / "figures" / f"{s}.svg").read_bytes()[:1000] for s in FIGURE_STEMS)
+
+    # Without --svg the older SVG files would show older results: they go.
+    assert runner.invoke(app, ["plot", str(copy)]).exit_code == 0
+    assert {p.name: p.read_bytes() for p in (copy / "figures").iterdir()} == png
 
 
 def _broken(kind: str, experiment: Path, tmp_path: Path) -> Path:

@@ -247,8 +247,18 @@ def test_timeline_rows_are_the_domains_behaviors_navigations_last(
 # --- files ----------------------------------------------------------------------------------------
 
 
-def test_make_figures_writes_png_and_svg_reproducibly(experiment: Path) -> None:
+def test_make_figures_writes_png_by_default(experiment: Path) -> None:
     written = make_figures(experiment)
+    assert sorted(p.name for p in written) == sorted(f"{stem}.png" for stem in STEMS)
+
+
+def test_make_figures_refuses_an_unknown_format(experiment: Path) -> None:
+    with pytest.raises(ValueError, match="expected some of"):
+        make_figures(experiment, formats=("png", "jpeg"))
+
+
+def test_make_figures_writes_png_and_svg_reproducibly(experiment: Path) -> None:
+    written = make_figures(experiment, formats=("png", "svg"))
     assert sorted(p.name for p in written) == sorted(
         f"{stem}.{fmt}" for stem in STEMS for fmt in ("png", "svg")
     )
