@@ -1,12 +1,13 @@
 """Whole active runs on generated buildings: a 200-place library and a 1,000-place building.
 
-Each world runs in a fresh process (imports, map and domain set-up included in the wall time,
-as a user's `activeobs run` would), with readers having moved some of the wanted books to
+Each world runs in a fresh process, with readers having moved some of the wanted books to
 other shelves 15 minutes before the run, so the robot verifies, searches and replans. For each
-world it prints the wall time, simulated over wall time, the planner's time per call (median
-and maximum), the path planner's time per uncached query (median and p99: a
-query from a pose it has not seen, such as the moving robot's), and the peak memory of the
-process.
+world it prints the set-up time (imports, world generation, map, simulator, domain and planner,
+paid once per process), the run's wall time, simulated over wall time for the run alone (x run)
+and for the whole process as a user's `activeobs run` would see it (x total), the planner's
+time per call (median and maximum), the path planner's time per uncached query (median and
+p99: a query from a pose it has not seen, such as the moving robot's), and the peak memory of
+the process.
 
     python benchmarks/bench_scale.py [--worlds places-200 library-200 building-1000]
         [--schemes active reactive accompanying oracle] [--planner NAME]
@@ -56,9 +57,11 @@ COLUMNS = (
     ("scheme", "scheme", -13, ""),
     ("objs", "objects", 5, ""),
     ("tasks", "tasks", 5, ""),
-    ("wall s", "wall_s", 7, ".1f"),
+    ("setup s", "setup_s", 7, ".2f"),
+    ("run s", "wall_s", 7, ".2f"),
     ("sim s", "sim_s", 7, ".0f"),
-    ("x real", "x_real", 7, ".0f"),
+    ("x run", "x_real", 6, ".0f"),
+    ("x total", "x_total", 7, ".0f"),
     ("plans", "plans", 5, ""),
     ("plan med s", "plan_median_s", 10, ".3f"),
     ("plan max s", "plan_max_s", 10, ".3f"),
@@ -92,10 +95,15 @@ def one_world(name: str, planner: str, scheme: str) -> dict[str, Any]:
     places, books, tasks, moved = WORLDS[name]
     scenario = grid_building(places, seed=SEED, n_books=books, n_tasks=tasks, moved=moved)
     context = RunContext.for_scenario(scenario, planner=planner)
+    # What a process pays once, before its first run: the simulator first, whose path
+    # planner the agents' map then shares.
+    context.simulator()
+    _ = context.services, context.domain, context.planner
+    setup_s = time.perf_counter() - start
     run = run_scenario(
         scenario, scheme, context=context, trace_feedback=False, max_time_s=MAX_TIME_S
     )
-    wall_s = time.perf_counter() - start
+    wall_s = time.perf_counter() - start - setup_s
     plans = list(run.planning_times_s) or [0.0]
     return {
         "world": name,
@@ -105,6 +113,7 @@ def one_world(name: str, planner: str, scheme: str) -> dict[str, Any]:
         "tasks": len(scenario.tasks),
         "outcome": str(run.metrics.outcome),
         "delivered": f"{run.metrics.deliveries}/{run.metrics.deliveries_planned}",
+        "setup_s": setup_s,
         "wall_s": wall_s,
         "sim_s": run.metrics.total_time_s,
         "plans": len(run.planning_times_s),
@@ -155,6 +164,7 @@ def main() -> None:
             continue
         r = json.loads(child.stdout.strip().splitlines()[-1])
         r["x_real"] = r["sim_s"] / r["wall_s"]
+        r["x_total"] = r["sim_s"] / (r["setup_s"] + r["wall_s"])
         cells = (_cell(r[key], width, spec) for _, key, width, spec in COLUMNS)
         print(" ".join(cells), f" {r['outcome']} {r['delivered']}", flush=True)
 

@@ -189,7 +189,8 @@ def experiment(
         if figures:
             from activeobs.viz.figures import make_figures
 
-            written = make_figures(out, formats=("png", "svg") if svg else ("png",))
+            formats = ("png", "svg") if svg else ("png",)
+            written = make_figures(out, formats=formats, jobs=jobs)
             console.print(
                 f"figures: {out}/figures/ ({len(written)} files)", markup=False, soft_wrap=True
             )

@@ -149,6 +149,10 @@ class InProcessBus:
         targets, early = self._route(envelope.topic)
         if reply_handler is not None:
             self._call(envelope.topic.split("/")[1], reply_handler, envelope)
+        if not early:  # the common case: every handler in this process, in order
+            for sub in targets:
+                self._call(sub.subscriber, sub.handler, envelope)
+            return
         # Handlers of agents in other processes can start together (each agent once per
         # message); they are completed in subscription order, so the queue ends up as if they
         # had run one after the other.

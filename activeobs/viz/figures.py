@@ -9,17 +9,20 @@
   oracle per variant
 
 Each `*_figure` function builds a matplotlib Figure (no pyplot state); `make_figures` saves them
-all as PNG and SVG. Layouts use fixed margins rather than tight_layout: a layout pass draws the
-whole figure once more, and these figures have known, fixed contents.
+as PNG (and SVG on request). Layouts use fixed margins rather than tight_layout: a layout pass
+draws the whole figure once more, and these figures have known, fixed contents.
 """
 
 from __future__ import annotations
 
 import io
 import math
+import os
 import statistics
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from itertools import repeat
 from pathlib import Path
 from typing import Any
 
@@ -774,14 +777,18 @@ def timeline_figure(
 # --- saving -------------------------------------------------------------------------------------
 
 
+def _check_formats(formats: Sequence[str]) -> None:
+    unknown = [f for f in formats if f not in ALL_FORMATS]
+    if unknown:
+        raise ValueError(f"figure formats: expected some of {ALL_FORMATS}, got {unknown}")
+
+
 def save_figure(
     fig: Figure, out_dir: Path, stem: str, formats: Sequence[str] = FORMATS
 ) -> list[Path]:
     """Write `fig` as <stem>.<format> for each format, each file atomically, and remove a
     <stem> file of another format left by an earlier call: it would show older results."""
-    unknown = [f for f in formats if f not in ALL_FORMATS]
-    if unknown:
-        raise ValueError(f"figure formats: expected some of {ALL_FORMATS}, got {unknown}")
+    _check_formats(formats)
     written: list[Path] = []
     # Fixed SVG ids (same results, same bytes) and text kept as text (smaller, faster SVG).
     with rc_context({"svg.hashsalt": "activeobs", "svg.fonttype": "none"}):
@@ -797,8 +804,47 @@ def save_figure(
     return written
 
 
-def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS) -> list[Path]:
-    """Remake every figure of an experiment folder into `out_dir/figures/`."""
+@dataclass(frozen=True)
+class _FigureInputs:
+    """What every figure of an experiment is drawn from, read once (and sent to workers)."""
+
+    records: list[RunRecord]
+    plain: list[RunRecord]  # runs of schemes without options
+    scenario: Scenario
+    views: dict[str, TraceView]
+    lanes: list[str]
+
+
+def _build_figure(stem: str, inputs: _FigureInputs) -> Figure:
+    if stem == "trajectories":
+        return trajectories_figure(inputs.plain, inputs.scenario, inputs.views)
+    if stem == "ablation":
+        return ablation_figure(inputs.records)
+    if stem == "path_time":
+        return path_time_figure(inputs.records)
+    if stem == "step_times":
+        return step_times_figure(inputs.plain)
+    if stem == "timeline":
+        return timeline_figure(inputs.plain, inputs.views, inputs.lanes)
+    raise ValueError(f"no figure named {stem!r}")
+
+
+def _make_one(
+    stem: str, inputs: _FigureInputs, figures_dir: Path, formats: Sequence[str]
+) -> list[Path]:
+    return save_figure(_build_figure(stem, inputs), figures_dir, stem, formats)
+
+
+def _init_figure_worker(parent_pid: int) -> None:
+    from activeobs.experiments.experiment import die_with_parent
+
+    die_with_parent(parent_pid)
+
+
+def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS, jobs: int = 1) -> list[Path]:
+    """Remake every figure of an experiment folder into `out_dir/figures/`, with up to `jobs`
+    processes (one figure each at a time; the files are the same for any `jobs`)."""
+    _check_formats(formats)
     records = load_records(out_dir)
     if not records:
         raise ActiveObsError(f"{out_dir}: no finished runs to plot")
@@ -815,15 +861,19 @@ def make_figures(out_dir: Path, *, formats: Sequence[str] = FORMATS) -> list[Pat
         scheme: read_trace_view(trace_path(out_dir, RunKey(scheme, rec.metrics.seed)))
         for scheme, rec in first.items()
     }
+    inputs = _FigureInputs(records, plain, scenario, views, task_lanes_of(scenario))
     figures_dir = out_dir / "figures"
-    written: list[Path] = []
-    for stem, fig in (
-        ("trajectories", trajectories_figure(plain, scenario, views)),
-        ("ablation", ablation_figure(records))
-        if ablation
-        else ("path_time", path_time_figure(records)),
-        ("step_times", step_times_figure(plain)),
-        ("timeline", timeline_figure(plain, views, task_lanes_of(scenario))),
-    ):
-        written += save_figure(fig, figures_dir, stem, formats)
-    return written
+    # The costliest first, so that two workers finish together.
+    stems = ["trajectories", "step_times", "timeline", "ablation" if ablation else "path_time"]
+    if jobs <= 1:
+        return [path for stem in stems for path in _make_one(stem, inputs, figures_dir, formats)]
+    # Forked workers (the platform default on Linux) inherit matplotlib already imported.
+    with ProcessPoolExecutor(
+        max_workers=min(jobs, len(stems)),
+        initializer=_init_figure_worker,
+        initargs=(os.getpid(),),
+    ) as pool:
+        made = list(
+            pool.map(_make_one, stems, repeat(inputs), repeat(figures_dir), repeat(formats))
+        )
+    return [path for paths in made for path in paths]

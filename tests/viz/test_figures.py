@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import shutil
 from collections import Counter
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from activeobs.scenario.loader import resolve_scenario_path
 from activeobs.scenario.schema import Movers
 from activeobs.sim import WorldSim
 from activeobs.viz.figures import (
+    ALL_FORMATS,
     KIND_COLOURS,
     BehaviorSpan,
     TraceView,
@@ -250,6 +252,18 @@ def test_timeline_rows_are_the_domains_behaviors_navigations_last(
 def test_make_figures_writes_png_by_default(experiment: Path) -> None:
     written = make_figures(experiment)
     assert sorted(p.name for p in written) == sorted(f"{stem}.png" for stem in STEMS)
+
+
+def test_make_figures_in_two_processes_writes_the_same_files(
+    experiment: Path, tmp_path: Path
+) -> None:
+    serial = {p.name: p.read_bytes() for p in make_figures(experiment, formats=ALL_FORMATS)}
+    copy = tmp_path / "copy"
+    shutil.copytree(experiment, copy)
+    shutil.rmtree(copy / "figures")
+    parallel = make_figures(copy, formats=ALL_FORMATS, jobs=2)
+    assert [p.parent for p in parallel] == [copy / "figures"] * len(serial)
+    assert {p.name: p.read_bytes() for p in parallel} == serial
 
 
 def test_make_figures_refuses_an_unknown_format(experiment: Path) -> None:
