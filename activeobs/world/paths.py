@@ -73,6 +73,17 @@ _KEY_STRIDE = 16.0
 _FEW_PAIRS = 96
 # Pairs (origin, target) handled at once by a batched visibility test (bounds temporary memory).
 _BATCH_PAIRS = 1 << 17
+# The grid of potentially visible nodes: cells of this size, tested coarse to fine from cells
+# of at most _TOP_CELLS per side.
+_CELL_M = 1.0
+_TOP_CELLS = 8
+# Cells are widened by this much so that a point rounded into a neighbouring cell is still in it.
+_CELL_PAD_M = 1e-6
+# Nodes whose depth buffers are taken at once when building the grid.
+_GRID_ORIGINS = 32
+# Up to this many points at once, what they see is tested pair by pair against the obstacles in
+# their direction (no depth buffer: after the grid there are few targets left).
+_FEW_ORIGINS = 4
 _DIRECT = -1
 _NONE = -2
 
@@ -127,6 +138,20 @@ def _ring_ccw(coords: FloatArray) -> FloatArray:
     x, y = coords[:, 0], coords[:, 1]
     signed_area = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
     return coords if signed_area >= 0.0 else coords[::-1]
+
+
+def _without_straight_vertices(ring: FloatArray) -> FloatArray:
+    """An open ring without the vertices exactly on the line through their neighbours: the
+    same polygon, with fewer vertices to test (merged rows of places have many)."""
+    while len(ring) > 3:
+        before, after = np.roll(ring, 1, axis=0) - ring, np.roll(ring, -1, axis=0) - ring
+        straight = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] == 0.0
+        if not straight.any():
+            break
+        # Drop every other straight vertex, so that a run of them shrinks from its ends.
+        drop = straight & ~np.roll(straight, 1)
+        ring = ring[~drop]
+    return ring
 
 
 def _is_convex(polygon: BaseGeometry) -> bool:
@@ -195,7 +220,7 @@ class _Blockers:
             coords = np.asarray(shape.exterior.coords, dtype=np.float64)[:-1]
             ring = _ring_ccw(coords)
             lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
-            rings.append(ring[lengths > 0.0])
+            rings.append(_without_straight_vertices(ring[lengths > 0.0]))
             convex.append(is_convex)
         width = max((len(r) for r in rings), default=3)
         # Padding repeats vertex 0 and edge 0: a repeated constraint changes nothing.
@@ -259,6 +284,28 @@ class _Views:
 
 
 @dataclass(frozen=True)
+class _CellGrid:
+    """Square cells over the room, each with every node that some point of the cell may see
+    (ascending): the nodes in `nodes[indptr[c] : indptr[c + 1]]` for cell c = ix * ny + iy."""
+
+    x0_m: float
+    y0_m: float
+    cell_m: float
+    nx: int
+    ny: int
+    indptr: IntArray
+    nodes: IntArray
+
+    def cell_of(self, xy: XY) -> int | None:
+        """The cell holding `xy`, or None outside the grid."""
+        ix = math.floor((xy[0] - self.x0_m) / self.cell_m)
+        iy = math.floor((xy[1] - self.y0_m) / self.cell_m)
+        if not (0 <= ix < self.nx and 0 <= iy < self.ny):
+            return None
+        return ix * self.ny + iy
+
+
+@dataclass(frozen=True)
 class _Seen:
     """The graph nodes a point sees (among those a shortest path from it may use), ascending,
     and their straight-line distances from it."""
@@ -318,6 +365,7 @@ class PathPlanner:
         self._node_xy: list[XY] = [(float(x), float(y)) for x, y in self._nodes.tolist()]
         self._edges = self._usable_edges()
         self._indptr, self._indices, self._weights = self._adjacency()
+        self._grid = self._cell_grid()
         self._plan_cached = functools.lru_cache(maxsize=cache_size)(self._plan_uncached)
         if tree_cache_size is None:
             tree_bytes = 12 * max(1, len(self._nodes))
@@ -436,6 +484,128 @@ class PathPlanner:
         if not found:
             return np.empty((0, 2), dtype=np.int64)
         return np.concatenate(found).astype(np.int64)
+
+    def _cell_grid(self) -> _CellGrid | None:
+        """For each cell of a grid over the room, the nodes that some point in it may see: those
+        from which the cell is not wholly behind obstacles (visibility is symmetric), by each
+        node's depth buffer. None when there is nothing to hide a node (every point may see all).
+
+        Cells are tested from coarse to fine; a cell's children are tested only against the nodes
+        that may see it.
+        """
+        n = len(self._nodes)
+        if n == 0 or self._blockers.size == 0:
+            return None
+        x0_m, y0_m, x1_m, y1_m = self._room_check.bounds
+        nx = max(1, math.ceil((x1_m - x0_m) / _CELL_M))
+        ny = max(1, math.ceil((y1_m - y0_m) / _CELL_M))
+        levels = max(0, math.ceil(math.log2(max(nx, ny) / _TOP_CELLS)))
+        top_nx, top_ny = -(-nx >> levels), -(-ny >> levels)
+        # Each origin's table takes (_LEVELS - 1) * 2 * _BINS floats (180 kB).
+        chunk = max(
+            1, min(_GRID_ORIGINS, _BATCH_PAIRS // (self._blockers.size * self._blockers.width))
+        )
+        cells: list[IntArray] = []
+        nodes: list[IntArray] = []
+        for lo in range(0, n, chunk):
+            origins = self._nodes[lo : lo + chunk]
+            table = self._hiding_table(origins)
+            # (origin, ix, iy) triples at the current level, cells of `size` fine cells a side.
+            origin, ix, iy = (
+                a.ravel()
+                for a in np.meshgrid(
+                    np.arange(len(origins)), np.arange(top_nx), np.arange(top_ny), indexing="ij"
+                )
+            )
+            for level in range(levels, -1, -1):
+                size = 1 << level
+                box = (
+                    x0_m + ix * size * _CELL_M - _CELL_PAD_M,
+                    x0_m + np.minimum((ix + 1) * size, nx) * _CELL_M + _CELL_PAD_M,
+                    y0_m + iy * size * _CELL_M - _CELL_PAD_M,
+                    y0_m + np.minimum((iy + 1) * size, ny) * _CELL_M + _CELL_PAD_M,
+                )
+                keep = ~self._box_hidden(origins[origin], box, table, origin)
+                origin, ix, iy = origin[keep], ix[keep], iy[keep]
+                if level == 0:
+                    break
+                # The four children, those inside the grid.
+                origin = np.repeat(origin, 4)
+                ix = np.repeat(2 * ix, 4) + np.tile([0, 1, 0, 1], len(ix))
+                iy = np.repeat(2 * iy, 4) + np.tile([0, 0, 1, 1], len(iy))
+                inside = (ix << (level - 1) < nx) & (iy << (level - 1) < ny)
+                origin, ix, iy = origin[inside], ix[inside], iy[inside]
+            cells.append(ix * ny + iy)
+            nodes.append(origin + lo)
+        cell = np.concatenate(cells)
+        node = np.concatenate(nodes)
+        order = np.lexsort((node, cell))
+        indptr = np.searchsorted(cell[order], np.arange(nx * ny + 1)).astype(np.int64)
+        return _CellGrid(x0_m, y0_m, _CELL_M, nx, ny, indptr, node[order].astype(np.int64))
+
+    def _hiding_table(self, origins: FloatArray) -> FloatArray:
+        """Per origin, the depth buffer pushed down to the finest bins (a target in a bin farther
+        than its value is hidden), as a range-maximum table over the bins twice round:
+        table[k, i, j] = the largest value of bins j .. j + 2**k - 1 for origin i."""
+        count = len(origins)
+        b = self._blockers
+        near_all = (
+            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None]
+        ).max(axis=2)
+        view_origin = np.repeat(np.arange(count), b.size)
+        view_local = np.tile(np.arange(b.size), count)
+        view = self._views(origins, view_origin, view_local, near_all.ravel())
+        depth = self._depth_buffer(count, view)
+        for level in range(_LEVELS - 1, 0, -1):
+            coarse = depth[:, _LEVEL_START[level] : _LEVEL_START[level + 1]]
+            fine = depth[:, _LEVEL_START[level - 1] : _LEVEL_START[level]]
+            np.minimum(fine, coarse.repeat(2, axis=1), out=fine)
+        # Seen from outside it, a cell spans less than half a turn: at most _BINS / 2 + 2 bins.
+        table = np.empty((_LEVELS - 1, count, 2 * _BINS))
+        table[0] = np.concatenate([depth[:, :_BINS], depth[:, :_BINS]], axis=1)
+        for k in range(1, _LEVELS - 1):
+            half = 1 << (k - 1)
+            table[k, :, :-half] = np.maximum(table[k - 1, :, :-half], table[k - 1, :, half:])
+            table[k, :, -half:] = table[k - 1, :, -half:]
+        return table
+
+    @staticmethod
+    def _box_hidden(
+        xy: FloatArray,
+        box: tuple[IntArray | FloatArray, ...],
+        table: FloatArray,
+        origin: IntArray,
+    ) -> BoolArray:
+        """Whether each box (x_lo, x_hi, y_lo, y_hi) lies wholly behind obstacles seen from
+        xy[i] (origin[i] in `table`): every bin of directions it spans holds a value below its
+        least distance."""
+        x_lo, x_hi, y_lo, y_hi = box
+        px, py = xy[:, 0], xy[:, 1]
+        gap_x = np.maximum(np.maximum(x_lo - px, px - x_hi), 0.0)
+        gap_y = np.maximum(np.maximum(y_lo - py, py - y_hi), 0.0)
+        near_m = np.hypot(gap_x, gap_y)
+        corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
+        corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
+        angle = np.arctan2(corner_y, corner_x)
+        # From outside it, the box spans less than pi: corners relative to the first.
+        spread = angle - angle[:, :1]
+        spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
+        spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
+        lo = angle[:, 0] + spread.min(axis=1) - _ANGLE_PAD_RAD
+        hi = angle[:, 0] + spread.max(axis=1) + _ANGLE_PAD_RAD
+        first = np.floor((lo + math.pi) * _BIN_SCALE).astype(np.int64)
+        last = np.floor((hi + math.pi) * _BIN_SCALE).astype(np.int64)
+        wrap = np.where(first < 0, _BINS, 0)
+        first, last = first + wrap, last + wrap
+        span = last - first + 1
+        outside = (near_m > _CELL_PAD_M) & (span >= 1) & (span < 2 << (len(table) - 1))
+        span = np.where(outside, span, 1)
+        k = np.floor(np.log2(span)).astype(np.int64)
+        first = np.where(outside, first, 0)
+        last_window = np.maximum(first, last - (1 << k) + 1)
+        bound_m = np.maximum(table[k, origin, first], table[k, origin, last_window])
+        hidden: BoolArray = outside & (near_m - DEGENERATE_M > bound_m)
+        return hidden
 
     def _adjacency(self) -> tuple[NDArray[np.int32], NDArray[np.int32], FloatArray]:
         """CSR arrays of the graph with one more, empty, row: the goal of a search."""
@@ -701,11 +871,14 @@ class PathPlanner:
         for lo in range(0, len(missing), group):
             chunk = missing[lo : lo + group]
             origins = np.array([points[i] for i in chunk], dtype=np.float64).reshape(-1, 2)
-            d = origins[:, None, :] - self._nodes[None, :, :]
-            usable, exempt = self._tangency(None, d)
-            row, node = np.nonzero(usable)
-            test = self._sees if len(row) <= _FEW_PAIRS * len(chunk) else self._visible
-            seen = test(origins, row, self._nodes[node], exempt[row, node][:, None])
+            row, node, exempt = self._candidates(origins)
+            if len(chunk) <= _FEW_ORIGINS:
+                test = self._sees_near
+            elif len(row) <= _FEW_PAIRS * len(chunk):
+                test = self._sees
+            else:
+                test = self._visible
+            seen = test(origins, row, self._nodes[node], exempt[:, None])
             ends = np.searchsorted(row, np.arange(len(chunk) + 1))
             for k, i in enumerate(chunk):
                 part = slice(int(ends[k]), int(ends[k + 1]))
@@ -714,6 +887,53 @@ class PathPlanner:
                 self._seen_cache.put(points[i], entry)
                 found[i] = entry
         return [s for s in found if s is not None]
+
+    def _candidates(self, origins: FloatArray) -> tuple[IntArray, IntArray, IntArray]:
+        """(origin, node) pairs to test, by origin and then node: the nodes the origin's cell may
+        see that a shortest path from it may use; and the obstacle that cannot block each."""
+        every = np.arange(len(self._nodes), dtype=np.int64)
+        lists: list[IntArray] = []
+        for xy in origins.tolist():
+            cell = None if self._grid is None else self._grid.cell_of((xy[0], xy[1]))
+            if cell is None or self._grid is None:
+                lists.append(every)
+            else:
+                lists.append(
+                    self._grid.nodes[self._grid.indptr[cell] : self._grid.indptr[cell + 1]]
+                )
+        sizes = np.array([len(x) for x in lists], dtype=np.int64)
+        row = np.repeat(np.arange(len(origins), dtype=np.int64), sizes)
+        node = np.concatenate(lists) if lists else np.empty(0, dtype=np.int64)
+        usable, exempt = self._tangency(node, origins[row] - self._nodes[node])
+        return row[usable], node[usable], exempt[usable]
+
+    def _sees_near(
+        self,
+        origins: FloatArray,
+        origin_of: IntArray,
+        targets: FloatArray,
+        exempt: IntArray | None = None,
+    ) -> BoolArray:
+        """`_visible` for the targets of a few origins: each pair is tested against every
+        obstacle whose directions from its origin hold its target and that comes nearer."""
+        if len(targets) == 0:
+            return np.zeros(0, dtype=bool)
+        b = self._blockers
+        rel = targets - origins[origin_of]
+        rho = np.hypot(rel[:, 0], rel[:, 1])
+        theta = np.arctan2(rel[:, 1], rel[:, 0])
+        reach_m = np.zeros(len(origins))
+        np.maximum.at(reach_m, origin_of, rho)
+        near_all = (
+            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None]
+        ).max(axis=2)
+        view_origin, view_local = np.nonzero(near_all < reach_m[:, None] + DEGENERATE_M)
+        view = self._views(origins, view_origin, view_local, near_all[view_origin, view_local])
+        pair_target, pair_view = self._pairs(
+            view, origin_of, np.arange(len(targets)), theta, rho, exempt
+        )
+        obstacle = view.obstacle[pair_view]
+        return self._resolve(origins, origin_of, targets, pair_target, obstacle)
 
     def _tree(self, goal: XY) -> _Tree:
         """Shortest distances from every node to `goal` (cached per goal)."""
