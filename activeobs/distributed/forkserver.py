@@ -30,13 +30,17 @@ from types import FrameType
 from typing import IO, NoReturn
 
 # Imported once here rather than in each agent process: what every one imports, and the map
-# (shapely, numpy, scipy), which five of the nine import. A child still imports what only its
-# agent needs (the planner: unified_planning), and builds nothing but its agent.
+# (shapely, numpy, scipy), which five of the nine import. Every agent reads its domain, whose
+# PDDL unified_planning parses: its reader and engines (ConfigSpace alone took about 1.1 s of
+# CPU per process) are imported here too. A child still imports what only its agent needs
+# (the planner), and builds nothing but its agent.
 PRELOAD = (
     "activeobs.distributed.agent_process",
     "activeobs.experiments.run",
     "activeobs.transport.hosting",
     "activeobs.agents.map_services",
+    "unified_planning.engines",
+    "unified_planning.io",
 )
 
 
