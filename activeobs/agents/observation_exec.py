@@ -254,7 +254,16 @@ class ObservationExecAgent(Agent):
         return tiers
 
     def wants_idle(self) -> bool:
-        return bool(self._pending) and self._run is None and self._request is None
+        # What on_idle checks before acting, but only state that messages change, never the
+        # robot's pose or the time: held-back robot news must leave this hint alone, and a
+        # goal waiting for its retry time must still be looked at once it is due.
+        if not self._pending or self._run is not None or self._request is not None:
+            return False
+        if self._others_running:
+            return False
+        if self._scheme.opportunistic and self._nav is not None:
+            return True
+        return any(self._is_blocking(g) for g in self._pending.values())
 
     def on_idle(self, now_s: float) -> None:
         if (

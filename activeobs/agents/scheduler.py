@@ -325,7 +325,19 @@ class SchedulerAgent(Agent):
         # The deadline watch runs only while an observation holds a suspended behavior.
         if self._admission is Admission.PAPER:
             return math.inf  # Algorithm 4 as written never preempts
-        return None if self._grant is not None else math.inf
+        grant, current = self._grant, self._current
+        # What on_tick checks, but the robot's pose: held-back robot news must leave it alone.
+        if (
+            grant is None
+            or not grant.confirmed
+            or current is None
+            or current.state is not StepState.SUSPENDED
+            or current.started_at_s is None
+            or current.step.max_duration_s is None
+            or current.step.target_place is None
+        ):
+            return math.inf
+        return None
 
     def on_tick(self, now_s: float) -> None:
         grant = self._grant

@@ -414,6 +414,7 @@ class RemoteAgent(Agent):
         self.hold_back = hold_back
         self.calls_made = 0
         self.deliveries_deferred = 0
+        self.syncs = 0  # calls made only to send held-back deliveries (too many waited)
 
     def _call(self, kind: str, **fields: object) -> HostReply:
         return self._begin(kind, **fields)()
@@ -446,6 +447,7 @@ class RemoteAgent(Agent):
     def _sync(self) -> None:
         """Send the held-back deliveries now."""
         if self._deferred:
+            self.syncs += 1
             self._apply(self._call("sync"))
 
     def _apply(self, reply: HostReply) -> None:
@@ -539,6 +541,7 @@ def hosted(
 
 
 __all__ = [
+    "MAX_DEFERRED",
     "AgentHost",
     "CallJournal",
     "DeferralError",

@@ -11,6 +11,7 @@ from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
 from activeobs.runtime.messages import MessageError, ScheduleRelease
 from activeobs.runtime.remote import (
+    MAX_DEFERRED,
     AgentHost,
     HoldBack,
     HostReply,
@@ -70,8 +71,11 @@ def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
     assert len(feedback_receivers) >= 2  # the robot's pose is watched by several agents
     calls_before = sum(a.calls_made for a in one_by_one)
     calls_after = sum(a.calls_made for a in held)
-    # Every held-back delivery rode on a call the agent got anyway.
-    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held)
+    # Every held-back delivery rode on a call the agent got anyway, or on a sync call of
+    # its own when too many waited (an agent whose hints skip most of its calls).
+    syncs = sum(a.syncs for a in held)
+    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held) + syncs
+    assert syncs <= sum(a.deliveries_deferred for a in held) // MAX_DEFERRED
 
 
 class _Echo(Agent):
