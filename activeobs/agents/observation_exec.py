@@ -265,6 +265,12 @@ class ObservationExecAgent(Agent):
             return True
         return any(self._is_blocking(g) for g in self._pending.values())
 
+    def next_idle_s(self) -> float | None:
+        # With nothing that would block, on_idle only looks for a detour, once per period.
+        if any(self._is_blocking(g) for g in self._pending.values()):
+            return None
+        return self._next_eval_s
+
     def on_idle(self, now_s: float) -> None:
         if (
             self._run is not None

@@ -60,6 +60,11 @@ class Agent:
         """False only when `on_idle` would do nothing now."""
         return True
 
+    def next_idle_s(self) -> float | None:
+        """Read when `wants_idle()`: before this time `on_idle` does nothing, unless a message
+        reaches the agent first (None: it may act now). Must never be late."""
+        return None
+
     def waiting_for(self) -> str:
         """What this agent waits for now, in words, for the report on a stalled run ("" when
         it waits for nothing). Agents override it; it must not change anything."""

@@ -103,9 +103,11 @@ class HostReply(msgspec.Struct, frozen=True):
     hooks: tuple[str, ...] = ()  # start: which of on_tick / on_idle the agent overrides
     outbox: tuple[OutItem, ...] = ()
     error: str = ""  # the agent raised, or the call was refused: what, and on which call
-    # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle.
+    # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle
+    # or before idle_from_s.
     tick_at_s: float | None = None
     wants_idle: bool = True
+    idle_from_s: float | None = None
     waiting_for: str = ""  # the agent's own words, for the report on a stalled run
     wake_at_s: float | None = None
     schema_version: int = SCHEMA_VERSION
@@ -254,6 +256,7 @@ class AgentHost:
             )
         tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
         waiting_for, wake_at_s = self.agent.waiting_for(), self.agent.wake_at_s()
+        idle_from_s = self.agent.next_idle_s() if wants_idle else None
         if request.kind != "start":
             return HostReply(
                 request.call_id,
@@ -261,6 +264,7 @@ class AgentHost:
                 outbox=tuple(bus.outbox),
                 tick_at_s=tick_at_s,
                 wants_idle=wants_idle,
+                idle_from_s=idle_from_s,
                 waiting_for=waiting_for,
                 wake_at_s=wake_at_s,
             )
@@ -276,13 +280,14 @@ class AgentHost:
             tuple(bus.outbox),
             tick_at_s=tick_at_s,
             wants_idle=wants_idle,
+            idle_from_s=idle_from_s,
             waiting_for=waiting_for,
             wake_at_s=wake_at_s,
         )
 
-    def _hints(self) -> tuple[float | None, bool, float | None]:
+    def _hints(self) -> tuple[float | None, bool, float | None, float | None]:
         agent = self.agent
-        return agent.next_tick_s(), agent.wants_idle(), agent.wake_at_s()
+        return agent.next_tick_s(), agent.wants_idle(), agent.wake_at_s(), agent.next_idle_s()
 
     def _apply_deferred(self, item: Deferred) -> None:
         if item.t_s > self._clock.now_s():
@@ -407,6 +412,7 @@ class RemoteAgent(Agent):
         self._hooks: frozenset[str] = frozenset()
         self._tick_at_s: float | None = None
         self._wants_idle = True
+        self._idle_from_s: float | None = None
         self._waiting_for = ""
         self._wake_at_s: float | None = None
         self._deferred: list[Deferred] = []
@@ -432,6 +438,7 @@ class RemoteAgent(Agent):
                 raise RemoteAgentError(f"agent {self.name!r} failed: {reply.error}")
             self._tick_at_s = reply.tick_at_s
             self._wants_idle = reply.wants_idle
+            self._idle_from_s = reply.idle_from_s
             self._waiting_for = reply.waiting_for
             self._wake_at_s = reply.wake_at_s
             return reply
@@ -511,7 +518,10 @@ class RemoteAgent(Agent):
             and (wake is None or self.now_s() < wake)
         ):
             return _nothing
-        if hook == "on_idle" and not self._wants_idle:
+        if hook == "on_idle" and (
+            not self._wants_idle
+            or (self._idle_from_s is not None and self.now_s() < self._idle_from_s)
+        ):
             return _nothing
         waiter = self._begin(kind)
         return lambda: self._apply(waiter())

@@ -270,3 +270,34 @@ def test_bad_host_requests_are_rejected() -> None:
         clock = VirtualClock()
         remote.attach(InProcessBus(clock), clock)
         remote._call("dance")
+
+
+class _Periodic(Agent):
+    """Acts in on_idle once per second of virtual time, and says when it will next."""
+
+    def __init__(self) -> None:
+        super().__init__("periodic")
+        self.idles: list[float] = []
+        self._next_s = 0.0
+
+    def on_idle(self, now_s: float) -> None:
+        if now_s >= self._next_s:
+            self.idles.append(now_s)
+            self._next_s = now_s + 1.0
+
+    def next_idle_s(self) -> float | None:
+        return self._next_s
+
+
+def test_no_idle_call_before_the_time_the_agent_said() -> None:
+    agent = _Periodic()
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(agent.name, LocalChannel(AgentHost(agent)))
+    remote.attach(bus, clock)
+    remote.start()
+    for step in range(31):  # 3 s in steps of 0.1 s
+        clock.advance_to(step / 10)
+        remote.idle(clock.now_s())
+    assert agent.idles == [0.0, 1.0, 2.0, 3.0]
+    assert remote.calls_made == 1 + 4  # start, then only the idle calls that act
