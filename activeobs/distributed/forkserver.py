@@ -1,7 +1,10 @@
 """A fork server for agent processes: one fresh interpreter imports what every agent process
 needs, once, then forks a child for each agent process the launcher starts.
 
-    python -m activeobs.distributed.forkserver     (the launcher starts it; JSON lines)
+    python -m activeobs.distributed.forkserver [DOMAIN ...]   (the launcher starts it; JSON lines)
+
+Each DOMAIN (a domain name or folder, as a scenario gives it) is parsed once here too, before
+the first fork: every agent reads its domain, and its children find it parsed already.
 
 Requests on stdin, one per line: `{"argv": [...], "log": PATH}`: fork a child that runs
 `agent_process.main(argv)` in a session of its own, its output appended to PATH. Answers on
@@ -73,12 +76,17 @@ def _child(argv: list[str], log_path: str, protocol: int) -> NoReturn:
         os._exit(code)  # none of the server's exit handlers
 
 
-def main() -> int:
+def main(domains: list[str]) -> int:
     # The protocol gets stdout's pipe to itself; anything else printed goes to stderr.
     out = os.dup(1)
     os.dup2(2, 1)
     for module in PRELOAD:
         import_module(module)
+    if domains:
+        from activeobs.domains.registry import load_definition
+
+        for domain in domains:
+            load_definition(domain)  # cached: about 0.25 s of CPU less in each agent process
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the launcher's to handle
 
     def reap(signum: int, frame: FrameType | None) -> None:
@@ -109,9 +117,9 @@ class ForkServerError(RuntimeError):
 class ForkServer:
     """The launcher's side: starts the server, asks it for processes, hears their ends."""
 
-    def __init__(self, *, ready_timeout_s: float = 60.0) -> None:
+    def __init__(self, *, ready_timeout_s: float = 60.0, domains: tuple[str, ...] = ()) -> None:
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "activeobs.distributed.forkserver"],
+            [sys.executable, "-m", "activeobs.distributed.forkserver", *domains],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             start_new_session=True,  # signals from a terminal are the launcher's
@@ -193,4 +201,4 @@ class ForkServer:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -473,7 +473,7 @@ def launch_run(
     )
     began = time.monotonic()
     # First: its imports overlap with everything this process does until the agents start.
-    forks = ForkServer()
+    forks = ForkServer(domains=(scenario.domain,))
     launch: Launch | None = None
     session: zenoh.Session | None = None
     clean = False
