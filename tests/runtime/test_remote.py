@@ -301,3 +301,15 @@ def test_no_idle_call_before_the_time_the_agent_said() -> None:
         remote.idle(clock.now_s())
     assert agent.idles == [0.0, 1.0, 2.0, 3.0]
     assert remote.calls_made == 1 + 4  # start, then only the idle calls that act
+
+
+@pytest.mark.parametrize("name", ["warehouse", "hospital"])
+def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -> None:
+    # The hints skip calls on every kind of scenario; a late one would change the trace.
+    from activeobs.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    context = RunContext.for_scenario(scenario)
+    local = run_scenario(scenario, "active", context=context).trace
+    remote, _ = _run_hosted(scenario, "active", context, state_only)
+    assert remote == local
