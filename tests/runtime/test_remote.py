@@ -11,6 +11,7 @@ from activeobs.runtime.agent import Agent
 from activeobs.runtime.bus import InProcessBus
 from activeobs.runtime.messages import MessageError, ScheduleRelease
 from activeobs.runtime.remote import (
+    MAX_DEFERRED,
     AgentHost,
     HoldBack,
     HostReply,
@@ -70,8 +71,11 @@ def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
     assert len(feedback_receivers) >= 2  # the robot's pose is watched by several agents
     calls_before = sum(a.calls_made for a in one_by_one)
     calls_after = sum(a.calls_made for a in held)
-    # Every held-back delivery rode on a call the agent got anyway.
-    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held)
+    # Every held-back delivery rode on a call the agent got anyway, or on a sync call of
+    # its own when too many waited (an agent whose hints skip most of its calls).
+    syncs = sum(a.syncs for a in held)
+    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held) + syncs
+    assert syncs <= sum(a.deliveries_deferred for a in held) // MAX_DEFERRED
 
 
 class _Echo(Agent):
@@ -266,3 +270,46 @@ def test_bad_host_requests_are_rejected() -> None:
         clock = VirtualClock()
         remote.attach(InProcessBus(clock), clock)
         remote._call("dance")
+
+
+class _Periodic(Agent):
+    """Acts in on_idle once per second of virtual time, and says when it will next."""
+
+    def __init__(self) -> None:
+        super().__init__("periodic")
+        self.idles: list[float] = []
+        self._next_s = 0.0
+
+    def on_idle(self, now_s: float) -> None:
+        if now_s >= self._next_s:
+            self.idles.append(now_s)
+            self._next_s = now_s + 1.0
+
+    def next_idle_s(self) -> float | None:
+        return self._next_s
+
+
+def test_no_idle_call_before_the_time_the_agent_said() -> None:
+    agent = _Periodic()
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(agent.name, LocalChannel(AgentHost(agent)))
+    remote.attach(bus, clock)
+    remote.start()
+    for step in range(31):  # 3 s in steps of 0.1 s
+        clock.advance_to(step / 10)
+        remote.idle(clock.now_s())
+    assert agent.idles == [0.0, 1.0, 2.0, 3.0]
+    assert remote.calls_made == 1 + 4  # start, then only the idle calls that act
+
+
+@pytest.mark.parametrize("name", ["warehouse", "hospital"])
+def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -> None:
+    # The hints skip calls on every kind of scenario; a late one would change the trace.
+    from activeobs.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    context = RunContext.for_scenario(scenario)
+    local = run_scenario(scenario, "active", context=context).trace
+    remote, _ = _run_hosted(scenario, "active", context, state_only)
+    assert remote == local
