@@ -34,15 +34,14 @@ from typing import IO, NoReturn
 
 # Imported once here rather than in each agent process: what every one imports, and the map
 # (shapely, numpy, scipy), which five of the nine import. Every agent reads its domain, whose
-# PDDL unified_planning parses: its reader and engines (ConfigSpace alone took about 1.1 s of
-# CPU per process) are imported here too. A child still imports what only its agent needs
-# (the planner), and builds nothing but its agent.
+# PDDL unified_planning parses: its reader and engines are imported here too (the engines with
+# ConfigSpace deferred by `import_engines`: it alone took about 1.1 s of CPU per process). A
+# child still imports what only its agent needs (the planner), and builds nothing but its agent.
 PRELOAD = (
     "activeobs.distributed.agent_process",
     "activeobs.experiments.run",
     "activeobs.transport.hosting",
     "activeobs.agents.map_services",
-    "unified_planning.engines",
     "unified_planning.io",
 )
 
@@ -82,6 +81,9 @@ def main(domains: list[str]) -> int:
     os.dup2(2, 1)
     for module in PRELOAD:
         import_module(module)
+    from activeobs.planning.up_setup import import_engines
+
+    import_engines()
     if domains:
         from activeobs.domains.registry import load_definition
 
