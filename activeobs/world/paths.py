@@ -81,6 +81,10 @@ _TOP_CELLS = 8
 _CELL_PAD_M = 1e-6
 # Nodes whose depth buffers are taken at once when building the grid.
 _GRID_ORIGINS = 32
+# Directions of a cell and of a blocker seen from a node are compared with this slack (a wider
+# list only costs tests).
+_LIST_PAD_RAD = 1e-6
+_LIST_SLACK_M = 1e-6
 # Up to this many points at once, what they see is tested pair by pair against the obstacles in
 # their direction (no depth buffer: after the grid there are few targets left).
 _FEW_ORIGINS = 4
@@ -163,6 +167,21 @@ def _is_convex(polygon: BaseGeometry) -> bool:
     return bool(np.all(turns >= -1e-12))
 
 
+def _fold(op: np.ufunc, rows: FloatArray) -> FloatArray:
+    """op over the rows of a few-row array, elementwise (the same values as op.reduce)."""
+    result: FloatArray = rows[0]
+    for row in rows[1:]:
+        result = op(result, row)
+    return result
+
+
+def _ragged(begin: IntArray, count: IntArray) -> IntArray:
+    """The indices begin[0] .. begin[0] + count[0] - 1, then begin[1] ..., one array."""
+    ends = np.cumsum(count)
+    total = int(ends[-1]) if len(ends) else 0
+    return np.arange(total, dtype=np.int64) + np.repeat(begin - ends + count, count)
+
+
 class _Lru(Generic[K, V]):
     """A bounded least-recently-used map that, unlike functools.lru_cache, takes values
     computed elsewhere (several at once)."""
@@ -242,6 +261,11 @@ class _Blockers:
             self.h[index] = np.r_[offset, np.full(pad, offset[0])]
         self.width = width
         self.convex = np.array(convex, dtype=bool)
+        # The same as one (quantity, edge, obstacle) array for `test`: one gather serves all,
+        # and folding a few edge rows elementwise is much quicker than reducing along an axis.
+        self._edge_major = np.ascontiguousarray(
+            np.stack([self.nx, self.ny, self.h, self.vx, self.vy]).transpose(0, 2, 1)
+        )
 
     def test(self, p: FloatArray, q: FloatArray, obstacle: IntArray) -> tuple[BoolArray, BoolArray]:
         """For each segment p[i]-q[i] against obstacle[i]: (surely enters its interior, unsure).
@@ -249,15 +273,18 @@ class _Blockers:
         Separating axes: the segment misses the open interior iff it lies weakly outside one
         edge's line, or all vertices lie weakly on one side of the segment's line.
         """
-        nx, ny, h = self.nx[obstacle], self.ny[obstacle], self.h[obstacle]
-        px, py = p[:, 0:1], p[:, 1:2]
-        qx, qy = q[:, 0:1], q[:, 1:2]
+        # (edge, pair) arrays.
+        t_nx, t_ny, t_h, t_vx, t_vy = np.take(self._edge_major, obstacle, axis=2)
+        px, py = p[:, 0], p[:, 1]
+        qx, qy = q[:, 0], q[:, 1]
         # How far inside every edge's half-plane the segment reaches (metres).
-        reach = np.maximum(h - nx * px - ny * py, h - nx * qx - ny * qy).min(axis=1)
+        reach = _fold(
+            np.minimum, np.maximum(t_h - t_nx * px - t_ny * py, t_h - t_nx * qx - t_ny * qy)
+        )
         dx, dy = qx - px, qy - py
-        cross = dx * (self.vy[obstacle] - py) - dy * (self.vx[obstacle] - px)
-        line_tol = DEGENERATE_M * np.hypot(dx[:, 0], dy[:, 0])
-        high, low = cross.max(axis=1), cross.min(axis=1)
+        cross = dx * (t_vy - py) - dy * (t_vx - px)
+        line_tol = DEGENERATE_M * np.hypot(dx, dy)
+        high, low = _fold(np.maximum, cross), _fold(np.minimum, cross)
         blocked = (
             (reach > DEGENERATE_M) & (high > line_tol) & (low < -line_tol) & self.convex[obstacle]
         )
@@ -286,7 +313,8 @@ class _Views:
 @dataclass(frozen=True)
 class _CellGrid:
     """Square cells over the room, each with every node that some point of the cell may see
-    (ascending): the nodes in `nodes[indptr[c] : indptr[c + 1]]` for cell c = ix * ny + iy."""
+    (ascending): the nodes in `nodes[indptr[c] : indptr[c + 1]]` for cell c = ix * ny + iy;
+    and for each such entry, the obstacles in the way that may hide the node."""
 
     x0_m: float
     y0_m: float
@@ -295,6 +323,10 @@ class _CellGrid:
     ny: int
     indptr: IntArray
     nodes: IntArray
+    # Per entry (cell, node): the blockers that may cut a segment from a point of the cell to the
+    # node, `blockers[blocker_ptr[e] : blocker_ptr[e + 1]]`.
+    blocker_ptr: IntArray
+    blockers: IntArray
 
     def cell_of(self, xy: XY) -> int | None:
         """The cell holding `xy`, or None outside the grid."""
@@ -507,9 +539,11 @@ class PathPlanner:
         )
         cells: list[IntArray] = []
         nodes: list[IntArray] = []
+        counts: list[IntArray] = []
+        listed: list[IntArray] = []
         for lo in range(0, n, chunk):
             origins = self._nodes[lo : lo + chunk]
-            table = self._hiding_table(origins)
+            table, view = self._hiding_table(origins)
             # (origin, ix, iy) triples at the current level, cells of `size` fine cells a side.
             origin, ix, iy = (
                 a.ravel()
@@ -535,18 +569,106 @@ class PathPlanner:
                 iy = np.repeat(2 * iy, 4) + np.tile([0, 0, 1, 1], len(iy))
                 inside = (ix << (level - 1) < nx) & (iy << (level - 1) < ny)
                 origin, ix, iy = origin[inside], ix[inside], iy[inside]
+            box = (
+                x0_m + ix * _CELL_M - _CELL_PAD_M,
+                x0_m + (ix + 1) * _CELL_M + _CELL_PAD_M,
+                y0_m + iy * _CELL_M - _CELL_PAD_M,
+                y0_m + (iy + 1) * _CELL_M + _CELL_PAD_M,
+            )
+            count, blocker = self._cell_blockers(origins, origin, box, table, view)
             cells.append(ix * ny + iy)
             nodes.append(origin + lo)
+            counts.append(count)
+            listed.append(blocker)
         cell = np.concatenate(cells)
         node = np.concatenate(nodes)
+        count = np.concatenate(counts)
+        blocker = np.concatenate(listed)
         order = np.lexsort((node, cell))
         indptr = np.searchsorted(cell[order], np.arange(nx * ny + 1)).astype(np.int64)
-        return _CellGrid(x0_m, y0_m, _CELL_M, nx, ny, indptr, node[order].astype(np.int64))
+        # The blocker lists, reordered with their entries.
+        begin = (np.cumsum(count) - count)[order]
+        count = count[order]
+        blocker = blocker[_ragged(begin, count)]
+        blocker_ptr = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
+        return _CellGrid(
+            x0_m, y0_m, _CELL_M, nx, ny, indptr, node[order].astype(np.int64), blocker_ptr, blocker
+        )
 
-    def _hiding_table(self, origins: FloatArray) -> FloatArray:
+    def _cell_blockers(
+        self,
+        origins: FloatArray,
+        origin: IntArray,
+        box: tuple[IntArray | FloatArray, ...],
+        table: FloatArray,
+        view: _Views,
+    ) -> tuple[IntArray, IntArray]:
+        """For each box (a cell) and node origins[origin[i]]: the blockers that may cut a segment
+        from the node to a point of the box, as (count per box, blockers one box after another).
+
+        A blocker qualifies when it comes nearer than the box's far corner and its directions
+        meet the box's. One wholly hidden behind nearer obstacles (by the depth buffer) is left
+        out: a segment reaching it first crosses the interior of one that hides it, which (or
+        what hides that) is listed.
+        """
+        far_m, box_mid, box_half = self._box_span(origins[origin], box)
+        # A blocker seen by no segment from its origin needs no test.
+        shown = view.full | ~self._span_hidden(view.lo, view.hi, view.near_m, table, view.origin)
+        v_origin, v_obstacle = view.origin[shown], view.obstacle[shown]
+        # Directions as a middle and a half width (more than pi: every direction).
+        v_mid = 0.5 * (view.lo[shown] + view.hi[shown])
+        v_half = np.where(view.full[shown], 4.0, 0.5 * (view.hi[shown] - view.lo[shown]))
+        # Per origin, views by distance: a box's candidates, those nearer than its far corner,
+        # are then a prefix of its origin's views (origins are local, so keys stay exact to
+        # well below the slack).
+        stride_m = float(max(view.near_m.max(initial=0.0), far_m.max(initial=0.0))) + 1.0
+        keys = v_origin * stride_m + view.near_m[shown]
+        order = np.argsort(keys, kind="stable")
+        keys, v_mid, v_half, v_obstacle = (
+            keys[order],
+            v_mid[order],
+            v_half[order],
+            v_obstacle[order],
+        )
+        begin = np.searchsorted(keys, origin * stride_m - 0.5)
+        end = np.searchsorted(keys, origin * stride_m + far_m + _LIST_SLACK_M, side="right")
+        count = end - begin
+        index = _ragged(begin, count)
+        box_of = np.repeat(np.arange(len(origin)), count)
+        gap = np.abs((v_mid[index] - box_mid[box_of] + math.pi) % (2.0 * math.pi) - math.pi)
+        keep = gap <= v_half[index] + box_half[box_of] + _LIST_PAD_RAD
+        counts = np.bincount(box_of[keep], minlength=len(origin)).astype(np.int64)
+        return counts, v_obstacle[index[keep]].astype(np.int64)
+
+    @staticmethod
+    def _box_span(
+        xy: FloatArray, box: tuple[IntArray | FloatArray, ...]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Seen from xy[i], box i's farthest distance and the directions it spans, as a middle
+        and a half width (more than pi when xy[i] is in or at the box: every direction)."""
+        x_lo, x_hi, y_lo, y_hi = box
+        px, py = xy[:, 0], xy[:, 1]
+        gap_x = np.maximum(np.maximum(x_lo - px, px - x_hi), 0.0)
+        gap_y = np.maximum(np.maximum(y_lo - py, py - y_hi), 0.0)
+        near_m = np.hypot(gap_x, gap_y)
+        corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
+        corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
+        far_m = np.sqrt((corner_x * corner_x + corner_y * corner_y).max(axis=1))
+        angle = np.arctan2(corner_y, corner_x)
+        spread = angle - angle[:, :1]
+        spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
+        spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
+        lo = angle[:, 0] + spread.min(axis=1)
+        hi = angle[:, 0] + spread.max(axis=1)
+        # From in or at the box: every direction.
+        half = np.where(near_m <= 2.0 * _CELL_PAD_M, 4.0, 0.5 * (hi - lo))
+        return far_m, 0.5 * (lo + hi), half
+
+    def _hiding_table(self, origins: FloatArray) -> tuple[FloatArray, _Views]:
         """Per origin, the depth buffer pushed down to the finest bins (a target in a bin farther
         than its value is hidden), as a range-maximum table over the bins twice round:
-        table[k, i, j] = the largest value of bins j .. j + 2**k - 1 for origin i."""
+        table[k, i, j] = the largest value of bins j .. j + 2**k - 1 for origin i; and the views
+        of every blocker from every origin (by origin)."""
         count = len(origins)
         b = self._blockers
         near_all = (
@@ -567,7 +689,27 @@ class PathPlanner:
             half = 1 << (k - 1)
             table[k, :, :-half] = np.maximum(table[k - 1, :, :-half], table[k - 1, :, half:])
             table[k, :, -half:] = table[k - 1, :, -half:]
-        return table
+        return table, view
+
+    @staticmethod
+    def _span_hidden(
+        lo: FloatArray, hi: FloatArray, near_m: FloatArray, table: FloatArray, origin: IntArray
+    ) -> BoolArray:
+        """Whether what lies within directions lo[i]..hi[i] (lo in [-pi, pi), hi - lo < pi) and
+        no nearer than near_m[i] from origin[i] of `table` is wholly behind obstacles."""
+        first = np.floor((lo - _ANGLE_PAD_RAD + math.pi) * _BIN_SCALE).astype(np.int64)
+        last = np.floor((hi + _ANGLE_PAD_RAD + math.pi) * _BIN_SCALE).astype(np.int64)
+        wrap = np.where(first < 0, _BINS, 0)
+        first, last = first + wrap, last + wrap
+        span = last - first + 1
+        fits = (span >= 1) & (span < 2 << (len(table) - 1)) & (last < 2 * _BINS)
+        span = np.where(fits, span, 1)
+        k = np.floor(np.log2(span)).astype(np.int64)
+        first = np.where(fits, first, 0)
+        last_window = np.maximum(first, np.where(fits, last, 0) - (1 << k) + 1)
+        bound_m = np.maximum(table[k, origin, first], table[k, origin, last_window])
+        hidden: BoolArray = fits & (near_m - DEGENERATE_M > bound_m)
+        return hidden
 
     @staticmethod
     def _box_hidden(
@@ -871,41 +1013,74 @@ class PathPlanner:
         for lo in range(0, len(missing), group):
             chunk = missing[lo : lo + group]
             origins = np.array([points[i] for i in chunk], dtype=np.float64).reshape(-1, 2)
-            row, node, exempt = self._candidates(origins)
-            if len(chunk) <= _FEW_ORIGINS:
-                test = self._sees_near
-            elif len(row) <= _FEW_PAIRS * len(chunk):
-                test = self._sees
+            row, node, exempt, entry = self._candidates(origins)
+            if entry is not None and len(chunk) <= _FEW_ORIGINS:
+                seen = self._sees_listed(origins, row, node, exempt, entry)
             else:
-                test = self._visible
-            seen = test(origins, row, self._nodes[node], exempt[:, None])
+                if len(chunk) <= _FEW_ORIGINS:
+                    test = self._sees_near
+                elif len(row) <= _FEW_PAIRS * len(chunk):
+                    test = self._sees
+                else:
+                    test = self._visible
+                seen = test(origins, row, self._nodes[node], exempt[:, None])
             ends = np.searchsorted(row, np.arange(len(chunk) + 1))
             for k, i in enumerate(chunk):
                 part = slice(int(ends[k]), int(ends[k + 1]))
                 nodes = node[part][seen[part]]
-                entry = _Seen(nodes, np.hypot(*(self._nodes[nodes] - origins[k]).T))
-                self._seen_cache.put(points[i], entry)
-                found[i] = entry
+                entry_seen = _Seen(nodes, np.hypot(*(self._nodes[nodes] - origins[k]).T))
+                self._seen_cache.put(points[i], entry_seen)
+                found[i] = entry_seen
         return [s for s in found if s is not None]
 
-    def _candidates(self, origins: FloatArray) -> tuple[IntArray, IntArray, IntArray]:
+    def _candidates(
+        self, origins: FloatArray
+    ) -> tuple[IntArray, IntArray, IntArray, IntArray | None]:
         """(origin, node) pairs to test, by origin and then node: the nodes the origin's cell may
-        see that a shortest path from it may use; and the obstacle that cannot block each."""
-        every = np.arange(len(self._nodes), dtype=np.int64)
-        lists: list[IntArray] = []
-        for xy in origins.tolist():
-            cell = None if self._grid is None else self._grid.cell_of((xy[0], xy[1]))
-            if cell is None or self._grid is None:
-                lists.append(every)
-            else:
-                lists.append(
-                    self._grid.nodes[self._grid.indptr[cell] : self._grid.indptr[cell + 1]]
-                )
-        sizes = np.array([len(x) for x in lists], dtype=np.int64)
+        see that a shortest path from it may use; the obstacle that cannot block each; and each
+        pair's grid entry (None when some origin has no cell)."""
+        grid = self._grid
+        cells = [None if grid is None else grid.cell_of((x, y)) for x, y in origins.tolist()]
+        if grid is None or None in cells:
+            every = np.arange(len(self._nodes), dtype=np.int64)
+            lists: list[IntArray] = []
+            for cell in cells:
+                if cell is None or grid is None:
+                    lists.append(every)
+                else:
+                    lists.append(grid.nodes[grid.indptr[cell] : grid.indptr[cell + 1]])
+            sizes = np.array([len(x) for x in lists], dtype=np.int64)
+            row = np.repeat(np.arange(len(origins), dtype=np.int64), sizes)
+            node = np.concatenate(lists) if lists else np.empty(0, dtype=np.int64)
+            usable, exempt = self._tangency(node, origins[row] - self._nodes[node])
+            return row[usable], node[usable], exempt[usable], None
+        cell_index = np.array(cells, dtype=np.int64)
+        begin = grid.indptr[cell_index]
+        sizes = grid.indptr[cell_index + 1] - begin
         row = np.repeat(np.arange(len(origins), dtype=np.int64), sizes)
-        node = np.concatenate(lists) if lists else np.empty(0, dtype=np.int64)
+        entry = _ragged(begin, sizes)
+        node = grid.nodes[entry]
         usable, exempt = self._tangency(node, origins[row] - self._nodes[node])
-        return row[usable], node[usable], exempt[usable]
+        return row[usable], node[usable], exempt[usable], entry[usable]
+
+    def _sees_listed(
+        self,
+        origins: FloatArray,
+        origin_of: IntArray,
+        node: IntArray,
+        exempt: IntArray,
+        entry: IntArray,
+    ) -> BoolArray:
+        """`_visible` for origins in the grid: each (origin, node) pair is tested against only
+        its grid entry's blockers (but `exempt`), the same exact test."""
+        grid = self._grid
+        assert grid is not None
+        begin = grid.blocker_ptr[entry]
+        count = grid.blocker_ptr[entry + 1] - begin
+        pair = np.repeat(np.arange(len(entry), dtype=np.int64), count)
+        obstacle = grid.blockers[_ragged(begin, count)]
+        keep = obstacle != exempt[pair]
+        return self._resolve(origins, origin_of, self._nodes[node], pair[keep], obstacle[keep])
 
     def _sees_near(
         self,
