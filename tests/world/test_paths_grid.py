@@ -99,3 +99,51 @@ def test_the_grid_prunes_most_nodes_in_a_building() -> None:
     per_cell = np.diff(grid.indptr)
     assert per_cell.max() < planner.node_count
     assert per_cell.mean() < 0.5 * planner.node_count
+
+
+def entry_range(planner: PathPlanner, xy: XY) -> range:
+    grid = planner._grid
+    assert grid is not None
+    cell = grid.cell_of(xy)
+    assert cell is not None
+    return range(int(grid.indptr[cell]), int(grid.indptr[cell + 1]))
+
+
+@pytest.mark.parametrize(("places", "seed"), [(24, 0), (60, 3)])
+@settings(max_examples=40, deadline=None)
+@given(u=st.floats(0.0, 1.0), v=st.floats(0.0, 1.0))
+def test_each_grid_entry_lists_every_blocker_that_decides(
+    places: int, seed: int, u: float, v: float
+) -> None:
+    # From a point to every node of its cell (usable or not): testing the entry's blockers only
+    # decides as testing every blocker does (the pruned ones hide behind listed ones).
+    planner = building_planner(places, seed)
+    grid = planner._grid
+    assert grid is not None
+    x0, y0, x1, y1 = planner.free_space.bounds
+    xy = (x0 + u * (x1 - x0), y0 + v * (y1 - y0))
+    assume(planner.is_free(xy))
+    entries = np.array(entry_range(planner, xy), dtype=np.int64)
+    node = grid.nodes[entries]
+    origins = np.array([xy])
+    origin_of = np.zeros(len(node), dtype=np.int64)
+    none_exempt = np.full(len(node), -1, dtype=np.int64)
+    listed = planner._sees_listed(origins, origin_of, node, none_exempt, entries)
+    count = planner._blockers.size
+    every_pair = np.repeat(np.arange(len(node)), count)
+    every_blocker = np.tile(np.arange(count), len(node))
+    targets = planner._nodes[node]
+    everything = planner._resolve(origins, origin_of, targets, every_pair, every_blocker)
+    np.testing.assert_array_equal(listed, everything)
+    # And both equal GEOS against the free space.
+    free = planner._segments_free_geos(np.repeat(origins, len(node), axis=0), targets)
+    np.testing.assert_array_equal(listed, free)
+
+
+def test_grid_entries_list_few_blockers() -> None:
+    planner = building_planner(60, 3)
+    grid = planner._grid
+    assert grid is not None
+    per_entry = np.diff(grid.blocker_ptr)
+    assert len(per_entry) == len(grid.nodes)
+    assert per_entry.mean() < 0.25 * planner._blockers.size
