@@ -32,7 +32,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 import scipy.sparse
@@ -172,6 +172,14 @@ def _fold(op: np.ufunc, rows: FloatArray) -> FloatArray:
     result: FloatArray = rows[0]
     for row in rows[1:]:
         result = op(result, row)
+    return result
+
+
+def _fold_last(op: np.ufunc, values: NDArray[Any]) -> FloatArray:
+    """op over the last (short) axis, elementwise: the same values as op.reduce(axis=-1)."""
+    result: FloatArray = values[..., 0]
+    for k in range(1, values.shape[-1]):
+        result = op(result, values[..., k])
     return result
 
 
@@ -635,8 +643,10 @@ class PathPlanner:
         count = end - begin
         index = _ragged(begin, count)
         box_of = np.repeat(np.arange(len(origin)), count)
-        gap = np.abs((v_mid[index] - box_mid[box_of] + math.pi) % (2.0 * math.pi) - math.pi)
-        keep = gap <= v_half[index] + box_half[box_of] + _LIST_PAD_RAD
+        # The angle between the middles, wrapped to [-pi, pi] (rint: far quicker than %).
+        gap = v_mid[index] - box_mid[box_of]
+        gap -= (2.0 * math.pi) * np.rint(gap * (0.5 / math.pi))
+        keep = np.abs(gap) <= v_half[index] + box_half[box_of] + _LIST_PAD_RAD
         counts = np.bincount(box_of[keep], minlength=len(origin)).astype(np.int64)
         return counts, v_obstacle[index[keep]].astype(np.int64)
 
@@ -653,13 +663,13 @@ class PathPlanner:
         near_m = np.hypot(gap_x, gap_y)
         corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
         corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
-        far_m = np.sqrt((corner_x * corner_x + corner_y * corner_y).max(axis=1))
+        far_m = np.sqrt(_fold_last(np.maximum, corner_x * corner_x + corner_y * corner_y))
         angle = np.arctan2(corner_y, corner_x)
         spread = angle - angle[:, :1]
         spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
         spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + spread.min(axis=1)
-        hi = angle[:, 0] + spread.max(axis=1)
+        lo = angle[:, 0] + _fold_last(np.minimum, spread)
+        hi = angle[:, 0] + _fold_last(np.maximum, spread)
         # From in or at the box: every direction.
         half = np.where(near_m <= 2.0 * _CELL_PAD_M, 4.0, 0.5 * (hi - lo))
         return far_m, 0.5 * (lo + hi), half
@@ -671,9 +681,10 @@ class PathPlanner:
         of every blocker from every origin (by origin)."""
         count = len(origins)
         b = self._blockers
-        near_all = (
-            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None]
-        ).max(axis=2)
+        near_all = _fold_last(
+            np.maximum,
+            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None],
+        )
         view_origin = np.repeat(np.arange(count), b.size)
         view_local = np.tile(np.arange(b.size), count)
         view = self._views(origins, view_origin, view_local, near_all.ravel())
@@ -733,8 +744,8 @@ class PathPlanner:
         spread = angle - angle[:, :1]
         spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
         spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + spread.min(axis=1) - _ANGLE_PAD_RAD
-        hi = angle[:, 0] + spread.max(axis=1) + _ANGLE_PAD_RAD
+        lo = angle[:, 0] + _fold_last(np.minimum, spread) - _ANGLE_PAD_RAD
+        hi = angle[:, 0] + _fold_last(np.maximum, spread) + _ANGLE_PAD_RAD
         first = np.floor((lo + math.pi) * _BIN_SCALE).astype(np.int64)
         last = np.floor((hi + math.pi) * _BIN_SCALE).astype(np.int64)
         wrap = np.where(first < 0, _BINS, 0)
@@ -824,9 +835,10 @@ class PathPlanner:
         # edge (a lower bound).
         nx, ny, h = self._blockers.nx, self._blockers.ny, self._blockers.h
         # Elementwise, not a matrix product: BLAS threads would spin on a second core.
-        near_all = (
-            nx[None] * origins[:, None, 0:1] + ny[None] * origins[:, None, 1:2] - h[None]
-        ).max(axis=2)
+        near_all = _fold_last(
+            np.maximum,
+            nx[None] * origins[:, None, 0:1] + ny[None] * origins[:, None, 1:2] - h[None],
+        )
         view_origin, view_local = np.nonzero(near_all < reach_m[:, None] + DEGENERATE_M)
         hidden = np.zeros(count, dtype=bool)
         if len(view_origin) == 0:
@@ -866,8 +878,8 @@ class PathPlanner:
         spread = angle - angle[:, :1]
         spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
         spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + spread.min(axis=1)
-        hi = angle[:, 0] + spread.max(axis=1)
+        lo = angle[:, 0] + _fold_last(np.minimum, spread)
+        hi = angle[:, 0] + _fold_last(np.maximum, spread)
         full = ((hi - lo) >= _FULL_SPREAD_RAD) | around
         # Shift each interval to start in [-pi, pi): it may then end beyond pi.
         shift = np.where((lo < -math.pi) & ~full, 2.0 * math.pi, 0.0)
@@ -878,7 +890,7 @@ class PathPlanner:
             origin=origin,
             obstacle=obstacle,
             near_m=np.maximum(near_m, 0.0),
-            far_m=np.sqrt((dx * dx + dy * dy).max(axis=1)),
+            far_m=np.sqrt(_fold_last(np.maximum, dx * dx + dy * dy)),
             full=full,
             lo=np.where(full, -math.pi, lo),
             hi=np.where(full, math.pi, hi),
@@ -1099,9 +1111,10 @@ class PathPlanner:
         theta = np.arctan2(rel[:, 1], rel[:, 0])
         reach_m = np.zeros(len(origins))
         np.maximum.at(reach_m, origin_of, rho)
-        near_all = (
-            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None]
-        ).max(axis=2)
+        near_all = _fold_last(
+            np.maximum,
+            b.nx[None] * origins[:, None, 0:1] + b.ny[None] * origins[:, None, 1:2] - b.h[None],
+        )
         view_origin, view_local = np.nonzero(near_all < reach_m[:, None] + DEGENERATE_M)
         view = self._views(origins, view_origin, view_local, near_all[view_origin, view_local])
         pair_target, pair_view = self._pairs(
