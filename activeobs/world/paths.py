@@ -541,7 +541,7 @@ class PathPlanner:
         ny = max(1, math.ceil((y1_m - y0_m) / _CELL_M))
         levels = max(0, math.ceil(math.log2(max(nx, ny) / _TOP_CELLS)))
         top_nx, top_ny = -(-nx >> levels), -(-ny >> levels)
-        # Each origin's table takes (_LEVELS - 1) * 2 * _BINS floats (180 kB).
+        # Each origin's range maxima take (_LEVELS - 1) * 2 * _BINS floats (180 kB).
         chunk = max(
             1, min(_GRID_ORIGINS, _BATCH_PAIRS // (self._blockers.size * self._blockers.width))
         )
@@ -551,7 +551,7 @@ class PathPlanner:
         listed: list[IntArray] = []
         for lo in range(0, n, chunk):
             origins = self._nodes[lo : lo + chunk]
-            table, view = self._hiding_table(origins)
+            ranges, view = self._hiding_ranges(origins)
             # (origin, ix, iy) triples at the current level, cells of `size` fine cells a side.
             origin, ix, iy = (
                 a.ravel()
@@ -567,7 +567,7 @@ class PathPlanner:
                     y0_m + iy * size * _CELL_M - _CELL_PAD_M,
                     y0_m + np.minimum((iy + 1) * size, ny) * _CELL_M + _CELL_PAD_M,
                 )
-                keep = ~self._box_hidden(origins[origin], box, table, origin)
+                keep = ~self._box_hidden(origins[origin], box, ranges, origin)
                 origin, ix, iy = origin[keep], ix[keep], iy[keep]
                 if level == 0:
                     break
@@ -583,7 +583,7 @@ class PathPlanner:
                 y0_m + iy * _CELL_M - _CELL_PAD_M,
                 y0_m + (iy + 1) * _CELL_M + _CELL_PAD_M,
             )
-            count, blocker = self._cell_blockers(origins, origin, box, table, view)
+            count, blocker = self._cell_blockers(origins, origin, box, ranges, view)
             cells.append(ix * ny + iy)
             nodes.append(origin + lo)
             counts.append(count)
@@ -608,7 +608,7 @@ class PathPlanner:
         origins: FloatArray,
         origin: IntArray,
         box: tuple[IntArray | FloatArray, ...],
-        table: FloatArray,
+        ranges: FloatArray,
         view: _Views,
     ) -> tuple[IntArray, IntArray]:
         """For each box (a cell) and node origins[origin[i]]: the blockers that may cut a segment
@@ -621,7 +621,7 @@ class PathPlanner:
         """
         far_m, box_mid, box_half = self._box_span(origins[origin], box)
         # A blocker seen by no segment from its origin needs no test.
-        shown = view.full | ~self._span_hidden(view.lo, view.hi, view.near_m, table, view.origin)
+        shown = view.full | ~self._span_hidden(view.lo, view.hi, view.near_m, ranges, view.origin)
         v_origin, v_obstacle = view.origin[shown], view.obstacle[shown]
         # Directions as a middle and a half width (more than pi: every direction).
         v_mid = 0.5 * (view.lo[shown] + view.hi[shown])
@@ -674,10 +674,10 @@ class PathPlanner:
         half = np.where(near_m <= 2.0 * _CELL_PAD_M, 4.0, 0.5 * (hi - lo))
         return far_m, 0.5 * (lo + hi), half
 
-    def _hiding_table(self, origins: FloatArray) -> tuple[FloatArray, _Views]:
+    def _hiding_ranges(self, origins: FloatArray) -> tuple[FloatArray, _Views]:
         """Per origin, the depth buffer pushed down to the finest bins (a target in a bin farther
-        than its value is hidden), as a range-maximum table over the bins twice round:
-        table[k, i, j] = the largest value of bins j .. j + 2**k - 1 for origin i; and the views
+        than its value is hidden), as a range-maximum array over the bins twice round:
+        ranges[k, i, j] = the largest value of bins j .. j + 2**k - 1 for origin i; and the views
         of every blocker from every origin (by origin)."""
         count = len(origins)
         b = self._blockers
@@ -694,31 +694,31 @@ class PathPlanner:
             fine = depth[:, _LEVEL_START[level - 1] : _LEVEL_START[level]]
             np.minimum(fine, coarse.repeat(2, axis=1), out=fine)
         # Seen from outside it, a cell spans less than half a turn: at most _BINS / 2 + 2 bins.
-        table = np.empty((_LEVELS - 1, count, 2 * _BINS))
-        table[0] = np.concatenate([depth[:, :_BINS], depth[:, :_BINS]], axis=1)
+        ranges = np.empty((_LEVELS - 1, count, 2 * _BINS))
+        ranges[0] = np.concatenate([depth[:, :_BINS], depth[:, :_BINS]], axis=1)
         for k in range(1, _LEVELS - 1):
             half = 1 << (k - 1)
-            table[k, :, :-half] = np.maximum(table[k - 1, :, :-half], table[k - 1, :, half:])
-            table[k, :, -half:] = table[k - 1, :, -half:]
-        return table, view
+            ranges[k, :, :-half] = np.maximum(ranges[k - 1, :, :-half], ranges[k - 1, :, half:])
+            ranges[k, :, -half:] = ranges[k - 1, :, -half:]
+        return ranges, view
 
     @staticmethod
     def _span_hidden(
-        lo: FloatArray, hi: FloatArray, near_m: FloatArray, table: FloatArray, origin: IntArray
+        lo: FloatArray, hi: FloatArray, near_m: FloatArray, ranges: FloatArray, origin: IntArray
     ) -> BoolArray:
         """Whether what lies within directions lo[i]..hi[i] (lo in [-pi, pi), hi - lo < pi) and
-        no nearer than near_m[i] from origin[i] of `table` is wholly behind obstacles."""
+        no nearer than near_m[i] from origin[i] of `ranges` is wholly behind obstacles."""
         first = np.floor((lo - _ANGLE_PAD_RAD + math.pi) * _BIN_SCALE).astype(np.int64)
         last = np.floor((hi + _ANGLE_PAD_RAD + math.pi) * _BIN_SCALE).astype(np.int64)
         wrap = np.where(first < 0, _BINS, 0)
         first, last = first + wrap, last + wrap
         span = last - first + 1
-        fits = (span >= 1) & (span < 2 << (len(table) - 1)) & (last < 2 * _BINS)
+        fits = (span >= 1) & (span < 2 << (len(ranges) - 1)) & (last < 2 * _BINS)
         span = np.where(fits, span, 1)
         k = np.floor(np.log2(span)).astype(np.int64)
         first = np.where(fits, first, 0)
         last_window = np.maximum(first, np.where(fits, last, 0) - (1 << k) + 1)
-        bound_m = np.maximum(table[k, origin, first], table[k, origin, last_window])
+        bound_m = np.maximum(ranges[k, origin, first], ranges[k, origin, last_window])
         hidden: BoolArray = fits & (near_m - DEGENERATE_M > bound_m)
         return hidden
 
@@ -726,11 +726,11 @@ class PathPlanner:
     def _box_hidden(
         xy: FloatArray,
         box: tuple[IntArray | FloatArray, ...],
-        table: FloatArray,
+        ranges: FloatArray,
         origin: IntArray,
     ) -> BoolArray:
         """Whether each box (x_lo, x_hi, y_lo, y_hi) lies wholly behind obstacles seen from
-        xy[i] (origin[i] in `table`): every bin of directions it spans holds a value below its
+        xy[i] (origin[i] in `ranges`): every bin of directions it spans holds a value below its
         least distance."""
         x_lo, x_hi, y_lo, y_hi = box
         px, py = xy[:, 0], xy[:, 1]
@@ -751,12 +751,12 @@ class PathPlanner:
         wrap = np.where(first < 0, _BINS, 0)
         first, last = first + wrap, last + wrap
         span = last - first + 1
-        outside = (near_m > _CELL_PAD_M) & (span >= 1) & (span < 2 << (len(table) - 1))
+        outside = (near_m > _CELL_PAD_M) & (span >= 1) & (span < 2 << (len(ranges) - 1))
         span = np.where(outside, span, 1)
         k = np.floor(np.log2(span)).astype(np.int64)
         first = np.where(outside, first, 0)
         last_window = np.maximum(first, last - (1 << k) + 1)
-        bound_m = np.maximum(table[k, origin, first], table[k, origin, last_window])
+        bound_m = np.maximum(ranges[k, origin, first], ranges[k, origin, last_window])
         hidden: BoolArray = outside & (near_m - DEGENERATE_M > bound_m)
         return hidden
 
