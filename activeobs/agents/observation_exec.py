@@ -24,7 +24,7 @@ from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillResult, SkillState
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent
+from activeobs.runtime.agent import Agent, Ignore
 from activeobs.runtime.messages import (
     BehaviorEvent,
     Envelope,
@@ -144,6 +144,11 @@ class ObservationExecAgent(Agent):
         self._retry_at_s: dict[str, float] = {}
         self._others_running: set[str] = set()
         self._running_steps: set[str] = set()  # task steps that have the robot
+        # Task behaviors and this agent's own runs: _on_behavior returns at once.
+        self._ignored = (
+            Ignore(topics.TRACE_BEHAVIOR, "category", ("observation",), keep=True),
+            Ignore(topics.TRACE_BEHAVIOR, "name", (str(self.kind),)),
+        )
 
     def on_start(self) -> None:
         self._skills.start()
@@ -205,9 +210,12 @@ class ObservationExecAgent(Agent):
             elif status.state is not StepState.SUSPENDED:
                 self._nav = None
 
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        return self._ignored
+
     def _on_behavior(self, event: BehaviorEvent) -> None:
         # While another observation agent has the robot, asking would only be denied.
-        if event.category != "observation" or event.name == str(self.kind):
+        if any(rule.ignores(event) for rule in self._ignored):
             return
         if event.event == "start":
             self._others_running.add(event.behavior_id)

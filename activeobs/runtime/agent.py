@@ -14,11 +14,30 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TypeVar
 
+import msgspec
+
 from activeobs.core.clock import Clock
 from activeobs.runtime.bus import Bus
 from activeobs.runtime.messages import Decision, Envelope, Payload
 
 P = TypeVar("P")
+
+
+class Ignore(msgspec.Struct, frozen=True, array_like=True):
+    """Deliveries on subscription `pattern` that the agent's handler ignores outright (no
+    state read or changed): those whose payload's `field`, as text, is one of `values`, or with
+    `keep`, is none of them. A payload without the field is never ignored."""
+
+    pattern: str
+    field: str
+    values: tuple[str, ...]
+    keep: bool = False
+
+    def ignores(self, payload: object) -> bool:
+        value = getattr(payload, self.field, None)
+        if value is None:
+            return False  # not the payload the rule is about: the handler decides
+        return (str(value) in self.values) != self.keep
 
 
 class Agent:
@@ -64,6 +83,12 @@ class Agent:
         """Read when `wants_idle()`: before this time `on_idle` does nothing, unless a message
         reaches the agent first (None: it may act now). Must never be late."""
         return None
+
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        """Deliveries its handlers ignore, so that a runtime with the agent elsewhere need not
+        send them. Read once, after `on_start`: the rules must not depend on the agent's state,
+        and the handler should test them itself (`Ignore.ignores`) so that the two agree."""
+        return ()
 
     def waiting_for(self) -> str:
         """What this agent waits for now, in words, for the report on a stalled run ("" when

@@ -15,6 +15,11 @@ it would have seen in-process, because nothing else reached it in between. It is
 if such a handler publishes nothing and leaves the agent's tick/idle hints alone; the host
 checks both, and a handler that breaks the rule fails the run naming it.
 
+Fewer still: deliveries an agent says its handler ignores outright (`Agent.ignored_deliveries`,
+rules on the payload alone, such as task-behavior events for an observation agent) are neither
+sent nor a reason for a call: in-process the handler would return at once. A runtime made with
+`check_ignored` holds them back instead, so that the host's check above catches a wrong rule.
+
 The channel between the two is pluggable (`HostChannel`): in-process (tests), or a transport
 such as Zenoh. Requests and replies are versioned msgspec values, encoded for every call.
 A host may journal every call it handled (`activeobs.runtime.durable`), so that its successor
@@ -30,7 +35,7 @@ import msgspec
 
 from activeobs.core.clock import VirtualClock
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent
+from activeobs.runtime.agent import Agent, Ignore
 from activeobs.runtime.bus import Handler, InProcessBus, topic_matches
 from activeobs.runtime.messages import (
     SCHEMA_VERSION,
@@ -101,6 +106,7 @@ class HostReply(msgspec.Struct, frozen=True):
     agent: str
     subscriptions: tuple[str, ...] = ()  # start: the agent's subscription patterns, in order
     hooks: tuple[str, ...] = ()  # start: which of on_tick / on_idle the agent overrides
+    ignores: tuple[Ignore, ...] = ()  # start: deliveries the agent's handlers ignore
     outbox: tuple[OutItem, ...] = ()
     error: str = ""  # the agent raised, or the call was refused: what, and on which call
     # Hints after this call: no tick is needed before tick_at_s, no idle call if not wants_idle
@@ -272,11 +278,21 @@ class AgentHost:
         hooks = tuple(
             h for h in ("on_tick", "on_idle") if getattr(kind, h) is not getattr(Agent, h)
         )
+        ignores = self.agent.ignored_deliveries()
+        unknown = sorted({i.pattern for i in ignores} - set(bus.patterns))
+        if unknown:
+            return HostReply(
+                request.call_id,
+                self.agent.name,
+                error=f"it ignores deliveries on {', '.join(map(repr, unknown))}, to which it "
+                "does not subscribe",
+            )
         return HostReply(
             request.call_id,
             self.agent.name,
             tuple(bus.patterns),
             hooks,
+            ignores,
             tuple(bus.outbox),
             tick_at_s=tick_at_s,
             wants_idle=wants_idle,
@@ -299,7 +315,8 @@ class AgentHost:
             did = "published" if self._bus.outbox else "changed its tick/idle hints"
             raise DeferralError(
                 f"it {did} on {item.envelope.topic!r} from {item.envelope.sender!r} at "
-                f"t={item.t_s:.2f}s, a topic the runtime holds back as state-only"
+                f"t={item.t_s:.2f}s, a delivery the runtime holds back (state-only, or one "
+                "the agent says it ignores)"
             )
 
     def _dispatch(self, request: HostRequest) -> None:
@@ -372,15 +389,23 @@ class _Forward:
     """The handler of one of a remote agent's subscriptions. The bus may `begin` it for
     several agents at once and finish them in subscription order (see InProcessBus)."""
 
-    def __init__(self, agent: RemoteAgent, index: int) -> None:
+    def __init__(self, agent: RemoteAgent, index: int, ignores: tuple[Ignore, ...]) -> None:
         self._agent = agent
         self._index = index
+        self._ignores = ignores
 
     def __call__(self, envelope: Envelope) -> None:
         self.begin(envelope)()
 
     def begin(self, envelope: Envelope) -> Callable[[], None]:
         agent = self._agent
+        if self._ignores and any(rule.ignores(envelope.payload) for rule in self._ignores):
+            # The handler would return at once: no call, nothing sent. Checking, it is held
+            # back instead, so that the host fails the run if the handler does act on it.
+            agent.deliveries_ignored += 1
+            if agent.check_ignored:
+                agent._defer(Deferred(self._index, agent.now_s(), envelope))
+            return _nothing
         if agent.hold_back is not None and agent.hold_back(envelope, agent.name):
             agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
@@ -396,7 +421,9 @@ class RemoteAgent(Agent):
     """Stands in, inside the runtime, for an agent that runs in an `AgentHost`.
 
     Deliveries for which `hold_back(envelope, name)` holds are held back and sent with the next
-    call (see the module docstring); at most `max_deferred` wait at a time."""
+    call (see the module docstring); at most `max_deferred` wait at a time. Deliveries the agent
+    declared it ignores (`Agent.ignored_deliveries`) are not sent at all; with `check_ignored`
+    they are held back instead, so that the host checks they change nothing it can see."""
 
     def __init__(
         self,
@@ -405,6 +432,7 @@ class RemoteAgent(Agent):
         *,
         hold_back: HoldBack | None = None,
         max_deferred: int = MAX_DEFERRED,
+        check_ignored: bool = False,
     ) -> None:
         super().__init__(name)
         self._channel = channel
@@ -418,8 +446,10 @@ class RemoteAgent(Agent):
         self._deferred: list[Deferred] = []
         self._max_deferred = max_deferred
         self.hold_back = hold_back
+        self.check_ignored = check_ignored
         self.calls_made = 0
         self.deliveries_deferred = 0
+        self.deliveries_ignored = 0
         self.syncs = 0  # calls made only to send held-back deliveries (too many waited)
 
     def _call(self, kind: str, **fields: object) -> HostReply:
@@ -486,7 +516,8 @@ class RemoteAgent(Agent):
         reply = self._call("start")
         self._hooks = frozenset(reply.hooks)
         for index, pattern in enumerate(reply.subscriptions):
-            self.subscribe(pattern, _Forward(self, index))
+            ignores = tuple(rule for rule in reply.ignores if rule.pattern == pattern)
+            self.subscribe(pattern, _Forward(self, index, ignores))
         self._apply(reply)
 
     # An agent without a tick or idle hook does nothing there: no call is needed.
@@ -542,10 +573,18 @@ def hosted(
     keep_local: Callable[[Agent], bool],
     *,
     hold_back: HoldBack | None = state_only,
+    check_ignored: bool = False,
 ) -> list[Agent]:
     """Replace every agent but those kept local with a RemoteAgent on an in-process host."""
     return [
-        a if keep_local(a) else RemoteAgent(a.name, LocalChannel(AgentHost(a)), hold_back=hold_back)
+        a
+        if keep_local(a)
+        else RemoteAgent(
+            a.name,
+            LocalChannel(AgentHost(a)),
+            hold_back=hold_back,
+            check_ignored=check_ignored,
+        )
         for a in agents
     ]
 

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
 from activeobs.core.clock import VirtualClock
 from activeobs.experiments.run import RunContext, run_scenario
 from activeobs.robot.skills import SkillFeedback
-from activeobs.runtime.agent import Agent
+from activeobs.runtime import topics
+from activeobs.runtime.agent import Agent, Ignore
 from activeobs.runtime.bus import InProcessBus
-from activeobs.runtime.messages import MessageError, ScheduleRelease
+from activeobs.runtime.messages import BehaviorEvent, Envelope, MessageError, ScheduleRelease
 from activeobs.runtime.remote import (
     MAX_DEFERRED,
     AgentHost,
@@ -313,3 +316,157 @@ def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -
     local = run_scenario(scenario, "active", context=context).trace
     remote, _ = _run_hosted(scenario, "active", context, state_only)
     assert remote == local
+
+
+# --- deliveries an agent ignores --------------------------------------------------------------
+
+
+class _Recording:
+    """A LocalChannel that keeps every request it carried."""
+
+    def __init__(self, host: AgentHost) -> None:
+        self._inner = LocalChannel(host)
+        self.requests: list[HostRequest] = []
+
+    def begin(self, request: HostRequest) -> Callable[[], HostReply]:
+        self.requests.append(request)
+        return self._inner.begin(request)
+
+
+def _sent_envelopes(channel: _Recording) -> list[Envelope]:
+    """Every envelope the host got: delivered on its own or held back."""
+    out: list[Envelope] = []
+    for request in channel.requests:
+        out.extend(d.envelope for d in request.deferred)
+        if request.kind == "deliver" and request.envelope is not None:
+            out.append(request.envelope)
+    return out
+
+
+def _run_recorded(
+    scenario: Scenario, context: RunContext, *, check_ignored: bool
+) -> tuple[bytes, dict[str, tuple[RemoteAgent, _Recording]]]:
+    remotes: dict[str, tuple[RemoteAgent, _Recording]] = {}
+
+    def host(agents: list[Agent]) -> list[Agent]:
+        out: list[Agent] = []
+        for agent in agents:
+            if isinstance(agent, SkillServer):
+                out.append(agent)
+                continue
+            channel = _Recording(AgentHost(agent))
+            remote = RemoteAgent(
+                agent.name, channel, hold_back=state_only, check_ignored=check_ignored
+            )
+            remotes[agent.name] = (remote, channel)
+            out.append(remote)
+        return out
+
+    run = run_scenario(scenario, "active", context=context, host=host)
+    assert run.metrics.success
+    return run.trace, remotes
+
+
+def _task_behavior_events(envelopes: list[Envelope]) -> list[Envelope]:
+    return [
+        e
+        for e in envelopes
+        if e.topic == topics.TRACE_BEHAVIOR
+        and isinstance(e.payload, BehaviorEvent)
+        and e.payload.category == "task"
+    ]
+
+
+def test_deliveries_an_agent_ignores_are_never_sent_and_the_trace_is_the_same(
+    library_scenario: Scenario,
+) -> None:
+    context = RunContext.for_scenario(library_scenario)
+    local = run_scenario(library_scenario, "active", context=context).trace
+    trace, remotes = _run_recorded(library_scenario, context, check_ignored=False)
+    assert trace == local
+    observers = [name for name in remotes if name.startswith("observation_exec.")]
+    assert len(observers) == 2
+    for name in observers:
+        remote, channel = remotes[name]
+        assert remote.deliveries_ignored > 0
+        assert _task_behavior_events(_sent_envelopes(channel)) == []
+    # Agents that declare nothing get everything they subscribed to.
+    assert all(r.deliveries_ignored == 0 for n, (r, _) in remotes.items() if n not in observers)
+
+
+def test_checked_ignored_deliveries_reach_the_host_held_back_and_change_nothing(
+    library_scenario: Scenario,
+) -> None:
+    context = RunContext.for_scenario(library_scenario)
+    unchecked, _ = _run_recorded(library_scenario, context, check_ignored=False)
+    checked, remotes = _run_recorded(library_scenario, context, check_ignored=True)
+    assert checked == unchecked
+    remote, channel = remotes["observation_exec.search"]
+    assert remote.deliveries_ignored > 0
+    held = [e for r in channel.requests for e in (d.envelope for d in r.deferred)]
+    assert len(_task_behavior_events(held)) > 0
+    assert _task_behavior_events(_sent_envelopes(channel)) == _task_behavior_events(held)
+
+
+class _Ignorer(Agent):
+    """Says it ignores pings of a kind; `honest=False`: it answers them all the same."""
+
+    def __init__(self, name: str, *, honest: bool, pattern: str = "ping") -> None:
+        super().__init__(name)
+        self._honest = honest
+        self._rule = Ignore(pattern, "request_id", ("noise",))
+        self.seen: list[str] = []
+
+    def on_start(self) -> None:
+        self.on_payload("ping", ScheduleRelease, self._on_ping)
+
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        return (self._rule,)
+
+    def _on_ping(self, ping: ScheduleRelease) -> None:
+        if self._honest and self._rule.ignores(ping):
+            return
+        self.seen.append(ping.request_id)
+        self.publish("pong", ping)
+
+
+def _wired_ignorer(agent: _Ignorer, *, check: bool) -> tuple[InProcessBus, RemoteAgent]:
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(agent.name, LocalChannel(AgentHost(agent)), check_ignored=check)
+    remote.attach(bus, clock)
+    remote.start()
+    bus.dispatch()
+    return bus, remote
+
+
+def test_an_ignored_delivery_makes_no_call() -> None:
+    agent = _Ignorer("ignorer", honest=True)
+    bus, remote = _wired_ignorer(agent, check=False)
+    for request_id in ("noise", "real", "noise"):
+        bus.publish("ping", ScheduleRelease(request_id, 0.0), sender="test")
+        bus.dispatch()
+    assert agent.seen == ["real"]
+    assert remote.calls_made == 2  # start and "real"
+    assert remote.deliveries_ignored == 2
+
+
+def test_a_wrong_ignore_rule_fails_the_run_when_checked() -> None:
+    bus, remote = _wired_ignorer(_Ignorer("liar", honest=False), check=True)
+    bus.publish("ping", ScheduleRelease("noise", 0.0), sender="test")
+    bus.dispatch()
+    with pytest.raises(RemoteAgentError, match=r"liar.*DeferralError: it published"):
+        remote.stop()
+
+
+def test_an_ignore_rule_for_a_topic_not_subscribed_to_fails_the_start() -> None:
+    with pytest.raises(RemoteAgentError, match=r"ignores deliveries on 'pong'"):
+        _wired_ignorer(_Ignorer("confused", honest=True, pattern="pong"), check=False)
+
+
+def test_ignore_rules_read_the_payload_alone() -> None:
+    drop = Ignore("t", "request_id", ("a", "b"))
+    keep = Ignore("t", "request_id", ("a",), keep=True)
+    assert drop.ignores(ScheduleRelease("a", 0.0)) and not drop.ignores(ScheduleRelease("c", 0.0))
+    assert keep.ignores(ScheduleRelease("c", 0.0)) and not keep.ignores(ScheduleRelease("a", 0.0))
+    assert not keep.ignores(object())  # no such field: the handler decides
