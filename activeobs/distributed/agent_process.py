@@ -79,6 +79,7 @@ def serve(
         "CPU since the process started)",
         flush=True,
     )
+    serving_cpu_s = time.process_time()
     try:
         while not done.is_set():
             if host.stopped or (spec.exit_with_parent and os.getppid() != parent):
@@ -90,6 +91,12 @@ def serve(
     finally:
         server.close()
         session.close()
+        # For the benchmark: what serving the calls cost this process.
+        print(
+            f"{agent_name}: handled {host.calls_handled} call(s) with "
+            f"{time.process_time() - serving_cpu_s:.3f} s CPU",
+            flush=True,
+        )
     return 0
 
 

@@ -279,17 +279,18 @@ class SupervisedChannel:
     def __init__(
         self, launch: Launch, session: zenoh.Session, name: str, *, timeout_s: float
     ) -> None:
-        import zenoh
-
-        from activeobs.transport.hosting import host_key
+        from activeobs.transport.hosting import host_key, host_querier
 
         self._launch = launch
-        self._session = session
         self._name = name
-        # Declared once: a key given as text is parsed again on every query.
-        self._key = zenoh.KeyExpr(host_key(launch.spec.site, launch.spec.robot, name))
+        self._key = host_key(launch.spec.site, launch.spec.robot, name)
+        # Declared once: the key, target and routes are not set up again on every call.
+        self._querier = host_querier(session, self._key, timeout_s)
         self._timeout_s = timeout_s
         self._proc = launch.processes[name]
+
+    def close(self) -> None:
+        self._querier.undeclare()
 
     def begin(self, request: HostRequest) -> Callable[[], HostReply]:
         from activeobs.transport.hosting import HostFailedError
@@ -335,7 +336,7 @@ class SupervisedChannel:
     def _send(self, data: bytes) -> PendingCall:
         from activeobs.transport.hosting import PendingCall
 
-        return PendingCall(self._session, self._key, data, self._timeout_s)
+        return PendingCall(self._querier, self._key, data, self._timeout_s)
 
     def _accept(self, incarnation: str) -> str:
         proc = self._proc
@@ -476,6 +477,7 @@ def launch_run(
     forks = ForkServer(domains=(scenario.domain,))
     launch: Launch | None = None
     session: zenoh.Session | None = None
+    channels: list[SupervisedChannel] = []
     clean = False
     try:
         try:
@@ -518,6 +520,7 @@ def launch_run(
                 return None  # the robot stays with the simulator
             assert session is not None
             channel = SupervisedChannel(launch, session, name, timeout_s=call_timeout_s)
+            channels.append(channel)
             return RemoteAgent(name, channel, hold_back=state_only)
 
         def host(agents: list[Agent]) -> list[Agent]:
@@ -543,6 +546,8 @@ def launch_run(
             launch.shutdown(grace_s=STOP_GRACE_S if clean else 0.0)
             if launch.watch is not None:
                 launch.watch.close()
+        for channel in channels:
+            channel.close()
         forks.close()
         if session is not None:
             session.close()

@@ -48,6 +48,16 @@ def token_key(site: str, robot: str, agent: str, incarnation: str) -> str:
     return f"{host_key(site, robot, agent)}/{incarnation}"
 
 
+def host_querier(session: zenoh.Session, key: str, timeout_s: float) -> zenoh.Querier:
+    """What sends the calls to the hosts on `key`: every one of them, every reply kept."""
+    return session.declare_querier(
+        key,
+        target=zenoh.QueryTarget.ALL,
+        consolidation=zenoh.ConsolidationMode.NONE,
+        timeout=timeout_s,
+    )
+
+
 class HostFailedError(Exception):
     """The host did not answer this call acceptably: restart it (or wait for it) and repeat."""
 
@@ -101,13 +111,12 @@ _DONE = object()  # the query's last reply has come
 
 
 class PendingCall:
-    """One call under way: a query to every host on the agent's key."""
+    """One call under way: a query to every host on the agent's key, through `querier` (made
+    by `host_querier`, declared once per host: cheaper per call than `Session.get`)."""
 
-    def __init__(
-        self, session: zenoh.Session, key: str | zenoh.KeyExpr, data: bytes, timeout_s: float
-    ) -> None:
+    def __init__(self, querier: zenoh.Querier, key: str, data: bytes, timeout_s: float) -> None:
         self._replies: queue.SimpleQueue[object] = queue.SimpleQueue()
-        self._session = session
+        self._querier = querier
         self._data = data
         self._timeout_s = timeout_s
         self._deadline = time.monotonic() + timeout_s
@@ -117,17 +126,11 @@ class PendingCall:
 
     def _send(self) -> None:
         # Called on zenoh's thread (indirect=False: no extra thread per reply); only enqueues.
+        # The querier's own timeout is the call's; `wait` keeps to the deadline on a resend.
         handler = zenoh.handlers.Callback(
             self._replies.put, lambda: self._replies.put(_DONE), indirect=False
         )
-        self._session.get(
-            self._key,
-            handler,
-            payload=self._data,
-            target=zenoh.QueryTarget.ALL,
-            consolidation=zenoh.ConsolidationMode.NONE,
-            timeout=max(0.001, self._deadline - time.monotonic()),
-        )
+        self._querier.get(handler, payload=self._data)
 
     def wait(
         self,

@@ -20,6 +20,7 @@ from activeobs.transport.hosting import (
     PendingCall,
     ZenohHostServer,
     host_key,
+    host_querier,
     open_session,
     token_key,
 )
@@ -105,12 +106,9 @@ def _serve(session: zenoh.Session, agent: str, answer: bytes) -> zenoh.Queryable
 
 def _call(net: Net, agent: str, *, timeout_s: float = 2.0) -> tuple[object, list[str]]:
     rejected: list[str] = []
-    pending = PendingCall(
-        net.runtime,
-        host_key(SITE, ROBOT, agent),
-        encode_request(HostRequest(1, "start", 0.0)),
-        timeout_s,
-    )
+    key = host_key(SITE, ROBOT, agent)
+    querier = host_querier(net.runtime, key, timeout_s)
+    pending = PendingCall(querier, key, encode_request(HostRequest(1, "start", 0.0)), timeout_s)
     try:
         reply, incarnation = pending.wait(
             HostRequest(1, "start", 0.0),
@@ -121,6 +119,8 @@ def _call(net: Net, agent: str, *, timeout_s: float = 2.0) -> tuple[object, list
         )
     except HostFailedError as failure:
         return failure, rejected
+    finally:
+        querier.undeclare()
     return (reply, incarnation), rejected
 
 
