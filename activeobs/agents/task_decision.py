@@ -279,6 +279,9 @@ class TaskDecisionAgent(Agent):
 
     # --- planning -----------------------------------------------------------------------------
 
+    def warm_up(self) -> None:
+        self._planner.warm_up()
+
     def wants_idle(self) -> bool:
         return not self._finished and bool(self._replan_reasons)
 

@@ -38,6 +38,8 @@ _INCARNATION = re.compile(r"[A-Za-z0-9_-]{1,64}")  # one zenoh key chunk
 def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
     """The agent, built alone, behind a host that journals; resumed if the journal has calls."""
     agent = build_named_agent(spec, agent_name)
+    # Before the journal's replay, which may plan too; the helper starts while we go on.
+    agent.warm_up()
     journal = CallJournal(
         Path(spec.store_dir) / f"{agent_name}.sqlite", run_id=spec.run_id, agent=agent_name
     )
@@ -93,8 +95,8 @@ def serve(
         session.close()
         # For the benchmark: what serving the calls cost this process.
         print(
-            f"{agent_name}: handled {host.calls_handled} call(s) with "
-            f"{time.process_time() - serving_cpu_s:.3f} s CPU",
+            f"{agent_name}: handled {host.calls_handled} call(s) in {server.handling_s:.3f} s, "
+            f"with {time.process_time() - serving_cpu_s:.3f} s CPU in all",
             flush=True,
         )
     return 0

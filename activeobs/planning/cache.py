@@ -33,6 +33,9 @@ class CachingPlanner(TaskPlanner):
     def name(self) -> str:
         return self._inner.name
 
+    def warm_up(self) -> None:
+        self._inner.warm_up()
+
     @property
     def hits(self) -> int:
         return self._memo.hits

@@ -123,6 +123,11 @@ class TaskPlanner(ABC):
         """Adapt the problem to what the engine supports (default: as it is)."""
         return problem
 
+    def warm_up(self) -> None:
+        """Start now what the first `solve` would wait for (default: nothing). Plans do not
+        change: only when the waiting happens."""
+        return None  # engines without a helper process have nothing to start
+
     @abstractmethod
     def _run(self, files: PddlFiles, *, deadline_s: float) -> EngineOutcome: ...
 
@@ -457,6 +462,10 @@ class FastDownwardPlanner(TaskPlanner):
     @property
     def name(self) -> str:
         return "fast-downward"
+
+    def warm_up(self) -> None:
+        if self.warm:
+            _warm_translator(self._bin_dir).start()
 
     def _translate(self, files: PddlFiles, sas_path: Path, deadline_s: float) -> ProcessOutcome:
         argv: list[str | Path] = [files.domain, files.problem, "--sas-file", sas_path]

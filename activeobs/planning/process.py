@@ -357,6 +357,12 @@ class WarmModuleRunner:
         finally:
             self._lock.release()
 
+    def start(self) -> None:
+        """Start the server now if it is not running, so that the first call need not wait
+        for its interpreter and imports (it imports while this process goes on)."""
+        with self._lock:
+            self._start()
+
     def close(self) -> None:
         """End the server (it exits on EOF) and reap it. Safe to call more than once."""
         with self._lock:

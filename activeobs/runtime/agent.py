@@ -106,6 +106,11 @@ class Agent:
     def stop(self) -> None:
         self.on_stop()
 
+    def warm_up(self) -> None:
+        """Called by a process that hosts this agent alone, before it serves the first call:
+        start what the agent's first calls would wait for (a planner's helper process). Must
+        not change what the agent does; the default does nothing."""
+
     # --- hooks --------------------------------------------------------------------------------
 
     def on_start(self) -> None:

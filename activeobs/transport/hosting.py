@@ -76,6 +76,7 @@ class ZenohHostServer:
         self._lock = threading.Lock()
         self._attachment = incarnation.encode()
         self.failure = ""
+        self.handling_s = 0.0  # wall time spent handling calls, for the benchmark
         name = host.agent.name
         self._queryable = session.declare_queryable(
             host_key(site, robot, name), self._answer, complete=True
@@ -89,6 +90,7 @@ class ZenohHostServer:
             if self.failure:
                 query.reply_err(f"host failed: {self.failure}")
                 return
+            began = time.perf_counter()
             try:
                 reply = self._host.handle_bytes(data)
             except MessageError as exc:
@@ -100,6 +102,8 @@ class ZenohHostServer:
                 self.failure = f"{type(exc).__name__}: {exc}"
                 query.reply_err(f"host failed: {self.failure}")
                 return
+            finally:
+                self.handling_s += time.perf_counter() - began
         query.reply(query.key_expr, reply, attachment=self._attachment)
 
     def close(self) -> None:
