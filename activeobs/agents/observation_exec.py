@@ -56,6 +56,11 @@ MAX_UNCOVERED = 4
 EXACT_PER_PLACE = 4
 
 
+_QUIET_WHEN_UNASSIGNED = frozenset(
+    (topics.STEP_STATUS, topics.KNOWLEDGE_DELTA, topics.TRACE_BEHAVIOR)
+)
+
+
 @dataclass(frozen=True)
 class _Viewpoints:
     """Viewpoints of several places, side by side."""
@@ -212,6 +217,13 @@ class ObservationExecAgent(Agent):
 
     def ignored_deliveries(self) -> tuple[Ignore, ...]:
         return self._ignored
+
+    def quiet_subscriptions(self) -> frozenset[str]:
+        # With nothing pending, running or asked for, these only update what the agent knows
+        # (no publishing; wants_idle stays False, no tick is due) until an assignment comes.
+        if self._pending or self._run is not None or self._request is not None:
+            return frozenset()
+        return _QUIET_WHEN_UNASSIGNED
 
     def _on_behavior(self, event: BehaviorEvent) -> None:
         # While another observation agent has the robot, asking would only be denied.

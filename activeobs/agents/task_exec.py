@@ -55,6 +55,9 @@ MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
 AT_PLACE_M = 0.2  # closer than this to a place's access pose, the robot is at the place
 
 
+_QUIET_WHEN_IDLE = frozenset((topics.KNOWLEDGE_DELTA, topics.OBSERVATION_OUTCOME))
+
+
 @dataclass
 class _Active:
     step: TaskStep
@@ -143,6 +146,10 @@ class TaskExecAgent(Agent):
             self._skills.control(active.goal_id, "resume")
 
     # --- preconditions ------------------------------------------------------------------------
+
+    def quiet_subscriptions(self) -> frozenset[str]:
+        # With no step in hand, knowledge and outcomes are only noted (see the handlers).
+        return _QUIET_WHEN_IDLE if self._active is None else frozenset()
 
     def _on_outcome(self, outcome: ObservationOutcome) -> None:
         """A verify that no scan could do: the step goes ahead on the belief (its own result

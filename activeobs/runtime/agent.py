@@ -84,6 +84,13 @@ class Agent:
         reaches the agent first (None: it may act now). Must never be late."""
         return None
 
+    def quiet_subscriptions(self) -> frozenset[str]:
+        """Subscription patterns whose handlers, in the agent's state now, publish nothing and
+        change neither its other hints nor this answer: a runtime with the agent elsewhere may
+        hold such deliveries back until the agent's next call. Only state that messages
+        change, never the time or the robot's pose; the default names none."""
+        return frozenset()
+
     def ignored_deliveries(self) -> tuple[Ignore, ...]:
         """Deliveries its handlers ignore, so that a runtime with the agent elsewhere need not
         send them. Read once, after `on_start`: the rules must not depend on the agent's state,

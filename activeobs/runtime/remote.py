@@ -15,6 +15,11 @@ it would have seen in-process, because nothing else reached it in between. It is
 if such a handler publishes nothing and leaves the agent's tick/idle hints alone; the host
 checks both, and a handler that breaks the rule fails the run naming it.
 
+An agent may also name, after each call, subscriptions whose handlers are quiet in its state
+then (`Agent.quiet_subscriptions`: they publish nothing and leave its hints alone, say while it
+has nothing to do); their deliveries are held back the same way, under the same check, which
+also fails the run if such a delivery changes what the agent calls quiet.
+
 Fewer still: deliveries an agent says its handler ignores outright (`Agent.ignored_deliveries`,
 rules on the payload alone, such as task-behavior events for an observation agent) are neither
 sent nor a reason for a call: in-process the handler would return at once. A runtime made with
@@ -116,6 +121,7 @@ class HostReply(msgspec.Struct, frozen=True):
     idle_from_s: float | None = None
     waiting_for: str = ""  # the agent's own words, for the report on a stalled run
     wake_at_s: float | None = None
+    quiet: tuple[int, ...] = ()  # subscriptions whose deliveries may wait for the next call
     schema_version: int = SCHEMA_VERSION
 
 
@@ -263,6 +269,7 @@ class AgentHost:
         tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
         waiting_for, wake_at_s = self.agent.waiting_for(), self.agent.wake_at_s()
         idle_from_s = self.agent.next_idle_s() if wants_idle else None
+        quiet = self._quiet()
         if request.kind != "start":
             return HostReply(
                 request.call_id,
@@ -273,6 +280,7 @@ class AgentHost:
                 idle_from_s=idle_from_s,
                 waiting_for=waiting_for,
                 wake_at_s=wake_at_s,
+                quiet=quiet,
             )
         kind = type(self.agent)
         hooks = tuple(
@@ -299,11 +307,26 @@ class AgentHost:
             idle_from_s=idle_from_s,
             waiting_for=waiting_for,
             wake_at_s=wake_at_s,
+            quiet=quiet,
         )
 
-    def _hints(self) -> tuple[float | None, bool, float | None, float | None]:
+    def _quiet(self) -> tuple[int, ...]:
+        quiet = self.agent.quiet_subscriptions()
+        if not quiet:
+            return ()
+        return tuple(i for i, pattern in enumerate(self._bus.patterns) if pattern in quiet)
+
+    def _hints(
+        self,
+    ) -> tuple[float | None, bool, float | None, float | None, frozenset[str]]:
         agent = self.agent
-        return agent.next_tick_s(), agent.wants_idle(), agent.wake_at_s(), agent.next_idle_s()
+        return (
+            agent.next_tick_s(),
+            agent.wants_idle(),
+            agent.wake_at_s(),
+            agent.next_idle_s(),
+            agent.quiet_subscriptions(),
+        )
 
     def _apply_deferred(self, item: Deferred) -> None:
         if item.t_s > self._clock.now_s():
@@ -315,8 +338,8 @@ class AgentHost:
             did = "published" if self._bus.outbox else "changed its tick/idle hints"
             raise DeferralError(
                 f"it {did} on {item.envelope.topic!r} from {item.envelope.sender!r} at "
-                f"t={item.t_s:.2f}s, a delivery the runtime holds back (state-only, or one "
-                "the agent says it ignores)"
+                f"t={item.t_s:.2f}s, a delivery the runtime holds back (state-only, quiet as "
+                "the agent said, or one it says it ignores)"
             )
 
     def _dispatch(self, request: HostRequest) -> None:
@@ -406,7 +429,9 @@ class _Forward:
             if agent.check_ignored:
                 agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
-        if agent.hold_back is not None and agent.hold_back(envelope, agent.name):
+        if self._index in agent._quiet or (
+            agent.hold_back is not None and agent.hold_back(envelope, agent.name)
+        ):
             agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
         waiter = agent._begin("deliver", envelope=envelope, subscription=self._index)
@@ -444,6 +469,7 @@ class RemoteAgent(Agent):
         self._waiting_for = ""
         self._wake_at_s: float | None = None
         self._deferred: list[Deferred] = []
+        self._quiet: frozenset[int] = frozenset()  # subscriptions held back, as the host said
         self._max_deferred = max_deferred
         self.hold_back = hold_back
         self.check_ignored = check_ignored
@@ -471,6 +497,7 @@ class RemoteAgent(Agent):
             self._idle_from_s = reply.idle_from_s
             self._waiting_for = reply.waiting_for
             self._wake_at_s = reply.wake_at_s
+            self._quiet = frozenset(reply.quiet)
             return reply
 
         return finish

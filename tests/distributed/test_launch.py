@@ -115,11 +115,11 @@ def test_every_kind_of_agent_killed_mid_run_comes_back_and_the_run_is_the_same(
     """One launch, one failure per agent kind at different calls and moments: SIGKILL before
     a call is sent, or right after (the host may be handling it); knowledge twice in a row (its
     successor is killed as it starts, while it replays); and a malformed reply."""
-    kill_before = {"knowledge": 4, "observation_decision": 6, "observation_exec.verify": 60}
+    kill_before = {"knowledge": 4, "observation_decision": 6, "observation_exec.verify": 40}
     kill_after_send = {
         "task_decision": 9,
         "scheduler": 40,
-        "observation_exec.search": 90,
+        "observation_exec.search": 60,
         "task_exec.fetch": 8,
     }
     garble = {("task_exec.goto_table", 12)}  # once: the repeated call is answered intact

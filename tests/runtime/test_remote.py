@@ -75,9 +75,14 @@ def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
     calls_before = sum(a.calls_made for a in one_by_one)
     calls_after = sum(a.calls_made for a in held)
     # Every held-back delivery rode on a call the agent got anyway, or on a sync call of
-    # its own when too many waited (an agent whose hints skip most of its calls).
-    syncs = sum(a.syncs for a in held)
-    assert calls_after == calls_before - sum(a.deliveries_deferred for a in held) + syncs
+    # its own when too many waited (an agent whose hints skip most of its calls). Without
+    # state_only, agents still hold back what they called quiet.
+    syncs = sum(a.syncs for a in held) - sum(a.syncs for a in one_by_one)
+    robot_news = sum(a.deliveries_deferred for a in held) - sum(
+        a.deliveries_deferred for a in one_by_one
+    )
+    assert robot_news > 0
+    assert calls_after == calls_before - robot_news + syncs
     assert syncs <= sum(a.deliveries_deferred for a in held) // MAX_DEFERRED
 
 
@@ -470,3 +475,72 @@ def test_ignore_rules_read_the_payload_alone() -> None:
     assert drop.ignores(ScheduleRelease("a", 0.0)) and not drop.ignores(ScheduleRelease("c", 0.0))
     assert keep.ignores(ScheduleRelease("c", 0.0)) and not keep.ignores(ScheduleRelease("a", 0.0))
     assert not keep.ignores(object())  # no such field: the handler decides
+
+
+# --- quiet subscriptions ----------------------------------------------------------------------
+
+
+class _Napper(Agent):
+    """Notes pings while asleep (quiet), answers them awake; `liar`: answers them asleep too.
+    A wake-up message wakes it."""
+
+    def __init__(self, name: str, *, liar: bool = False) -> None:
+        super().__init__(name)
+        self.awake = False
+        self.noted: list[tuple[str, float]] = []
+        self._liar = liar
+
+    def on_start(self) -> None:
+        self.on_payload("ping", ScheduleRelease, self._on_ping)
+        self.on_payload("wake", ScheduleRelease, self._on_wake)
+
+    def quiet_subscriptions(self) -> frozenset[str]:
+        return frozenset() if self.awake else frozenset({"ping"})
+
+    def _on_ping(self, ping: ScheduleRelease) -> None:
+        self.noted.append((ping.request_id, self.now_s()))
+        if self.awake or self._liar:
+            self.publish("pong", ping)
+
+    def _on_wake(self, wake: ScheduleRelease) -> None:
+        self.awake = True
+        self.publish("pong", ScheduleRelease(f"awake after {len(self.noted)}", self.now_s()))
+
+
+def test_deliveries_on_a_quiet_subscription_wait_for_the_next_call() -> None:
+    napper = _Napper("napper")
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(napper.name, LocalChannel(AgentHost(napper)))
+    remote.attach(bus, clock)
+    remote.start()
+    bus.dispatch()
+    pongs: list[str] = []
+    bus.subscribe("pong", lambda e: pongs.append(e.payload.request_id), subscriber="test")  # type: ignore[union-attr]
+    for t, request_id in ((0.5, "a"), (1.0, "b")):
+        clock.advance_to(t)
+        bus.publish("ping", ScheduleRelease(request_id, t), sender="test")
+        bus.dispatch()
+    assert napper.noted == [] and remote.calls_made == 1  # held back
+    clock.advance_to(2.0)
+    bus.publish("wake", ScheduleRelease("w", 2.0), sender="test")
+    bus.dispatch()
+    assert napper.noted == [("a", 0.5), ("b", 1.0)]  # at their own times, before the wake-up
+    assert pongs == ["awake after 2"]
+    bus.publish("ping", ScheduleRelease("c", 2.0), sender="test")  # awake: not quiet any more
+    bus.dispatch()
+    assert pongs == ["awake after 2", "c"] and remote.calls_made == 3
+
+
+def test_a_quiet_subscription_whose_handler_publishes_fails_the_run() -> None:
+    napper = _Napper("liar", liar=True)
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(napper.name, LocalChannel(AgentHost(napper)))
+    remote.attach(bus, clock)
+    remote.start()
+    bus.dispatch()
+    bus.publish("ping", ScheduleRelease("a", 0.0), sender="test")
+    bus.dispatch()
+    with pytest.raises(RemoteAgentError, match=r"liar.*DeferralError: it published"):
+        remote.stop()
