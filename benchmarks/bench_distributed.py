@@ -46,7 +46,14 @@ def main(repeats: int) -> None:
             total.append(time.perf_counter() - t0)
         for agent, seconds in launch.up_s().items():
             up.setdefault(agent, []).append(seconds)
-        assert dist.trace == art.trace, "the distributed trace differs from the in-process one"
+        if dist.trace != art.trace:
+            kept = Path(tempfile.mkdtemp(prefix="bench-distributed-"))
+            (kept / "in-process.trace").write_bytes(art.trace)
+            (kept / "distributed.trace").write_bytes(dist.trace)
+            raise SystemExit(
+                f"the distributed trace differs from the in-process one ({kept}); the "
+                f"distributed run ended {dist.outcome.outcome}: {dist.outcome.reason}"
+            )
         assert not launch.restarts, f"restarts in a run without faults: {launch.restarts}"
         remote.append(launch.run_s)
         startup.append(launch.startup_s)

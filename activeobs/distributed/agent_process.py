@@ -84,7 +84,7 @@ def serve(
     serving_cpu_s = time.process_time()
     try:
         while not done.is_set():
-            if host.stopped or (spec.exit_with_parent and os.getppid() != parent):
+            if server.stop_answered.is_set() or (spec.exit_with_parent and os.getppid() != parent):
                 break
             if server.failure:
                 print(f"{agent_name}: cannot go on: {server.failure}", file=sys.stderr)

@@ -76,6 +76,9 @@ class ZenohHostServer:
         self._lock = threading.Lock()
         self._attachment = incarnation.encode()
         self.failure = ""
+        # Set once the reply to `stop` has left: closing the session before would lose it
+        # (the host's own `stopped` is set while the call is handled, before the reply).
+        self.stop_answered = threading.Event()
         self.handling_s = 0.0  # wall time spent handling calls, for the benchmark
         name = host.agent.name
         self._queryable = session.declare_queryable(
@@ -105,6 +108,8 @@ class ZenohHostServer:
             finally:
                 self.handling_s += time.perf_counter() - began
         query.reply(query.key_expr, reply, attachment=self._attachment)
+        if self._host.stopped:
+            self.stop_answered.set()
 
     def close(self) -> None:
         self._token.undeclare()
