@@ -24,7 +24,7 @@ from activeobs.domain.specs import Observable
 from activeobs.knowledge.decay import DecayModel
 from activeobs.robot.skills import NavigateGoal, ScanGoal, SkillResult, SkillState
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent
+from activeobs.runtime.agent import Agent, Ignore
 from activeobs.runtime.messages import (
     BehaviorEvent,
     Envelope,
@@ -54,6 +54,11 @@ AT_VIEWPOINT_M = 0.05
 # viewpoint itself (not near it), then tries the next viewpoints; past this many it gives up.
 MAX_UNCOVERED = 4
 EXACT_PER_PLACE = 4
+
+
+_QUIET_WHEN_UNASSIGNED = frozenset(
+    (topics.STEP_STATUS, topics.KNOWLEDGE_DELTA, topics.TRACE_BEHAVIOR)
+)
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,11 @@ class ObservationExecAgent(Agent):
         self._retry_at_s: dict[str, float] = {}
         self._others_running: set[str] = set()
         self._running_steps: set[str] = set()  # task steps that have the robot
+        # Task behaviors and this agent's own runs: _on_behavior returns at once.
+        self._ignored = (
+            Ignore(topics.TRACE_BEHAVIOR, "category", ("observation",), keep=True),
+            Ignore(topics.TRACE_BEHAVIOR, "name", (str(self.kind),)),
+        )
 
     def on_start(self) -> None:
         self._skills.start()
@@ -205,9 +215,19 @@ class ObservationExecAgent(Agent):
             elif status.state is not StepState.SUSPENDED:
                 self._nav = None
 
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        return self._ignored
+
+    def quiet_subscriptions(self) -> frozenset[str]:
+        # With nothing pending, running or asked for, these only update what the agent knows
+        # (no publishing; wants_idle stays False, no tick is due) until an assignment comes.
+        if self._pending or self._run is not None or self._request is not None:
+            return frozenset()
+        return _QUIET_WHEN_UNASSIGNED
+
     def _on_behavior(self, event: BehaviorEvent) -> None:
         # While another observation agent has the robot, asking would only be denied.
-        if event.category != "observation" or event.name == str(self.kind):
+        if any(rule.ignores(event) for rule in self._ignored):
             return
         if event.event == "start":
             self._others_running.add(event.behavior_id)

@@ -14,11 +14,30 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TypeVar
 
+import msgspec
+
 from activeobs.core.clock import Clock
 from activeobs.runtime.bus import Bus
 from activeobs.runtime.messages import Decision, Envelope, Payload
 
 P = TypeVar("P")
+
+
+class Ignore(msgspec.Struct, frozen=True, array_like=True):
+    """Deliveries on subscription `pattern` that the agent's handler ignores outright (no
+    state read or changed): those whose payload's `field`, as text, is one of `values`, or with
+    `keep`, is none of them. A payload without the field is never ignored."""
+
+    pattern: str
+    field: str
+    values: tuple[str, ...]
+    keep: bool = False
+
+    def ignores(self, payload: object) -> bool:
+        value = getattr(payload, self.field, None)
+        if value is None:
+            return False  # not the payload the rule is about: the handler decides
+        return (str(value) in self.values) != self.keep
 
 
 class Agent:
@@ -65,6 +84,19 @@ class Agent:
         reaches the agent first (None: it may act now). Must never be late."""
         return None
 
+    def quiet_subscriptions(self) -> frozenset[str]:
+        """Subscription patterns whose handlers, in the agent's state now, publish nothing and
+        change neither its other hints nor this answer: a runtime with the agent elsewhere may
+        hold such deliveries back until the agent's next call. Only state that messages
+        change, never the time or the robot's pose; the default names none."""
+        return frozenset()
+
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        """Deliveries its handlers ignore, so that a runtime with the agent elsewhere need not
+        send them. Read once, after `on_start`: the rules must not depend on the agent's state,
+        and the handler should test them itself (`Ignore.ignores`) so that the two agree."""
+        return ()
+
     def waiting_for(self) -> str:
         """What this agent waits for now, in words, for the report on a stalled run ("" when
         it waits for nothing). Agents override it; it must not change anything."""
@@ -80,6 +112,11 @@ class Agent:
 
     def stop(self) -> None:
         self.on_stop()
+
+    def warm_up(self) -> None:
+        """Called by a process that hosts this agent alone, before it serves the first call:
+        start what the agent's first calls would wait for (a planner's helper process). Must
+        not change what the agent does; the default does nothing."""
 
     # --- hooks --------------------------------------------------------------------------------
 

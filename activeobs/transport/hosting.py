@@ -48,6 +48,16 @@ def token_key(site: str, robot: str, agent: str, incarnation: str) -> str:
     return f"{host_key(site, robot, agent)}/{incarnation}"
 
 
+def host_querier(session: zenoh.Session, key: str, timeout_s: float) -> zenoh.Querier:
+    """What sends the calls to the hosts on `key`: every one of them, every reply kept."""
+    return session.declare_querier(
+        key,
+        target=zenoh.QueryTarget.ALL,
+        consolidation=zenoh.ConsolidationMode.NONE,
+        timeout=timeout_s,
+    )
+
+
 class HostFailedError(Exception):
     """The host did not answer this call acceptably: restart it (or wait for it) and repeat."""
 
@@ -66,6 +76,10 @@ class ZenohHostServer:
         self._lock = threading.Lock()
         self._attachment = incarnation.encode()
         self.failure = ""
+        # Set once the reply to `stop` has left: closing the session before would lose it
+        # (the host's own `stopped` is set while the call is handled, before the reply).
+        self.stop_answered = threading.Event()
+        self.handling_s = 0.0  # wall time spent handling calls, for the benchmark
         name = host.agent.name
         self._queryable = session.declare_queryable(
             host_key(site, robot, name), self._answer, complete=True
@@ -79,6 +93,7 @@ class ZenohHostServer:
             if self.failure:
                 query.reply_err(f"host failed: {self.failure}")
                 return
+            began = time.perf_counter()
             try:
                 reply = self._host.handle_bytes(data)
             except MessageError as exc:
@@ -90,7 +105,11 @@ class ZenohHostServer:
                 self.failure = f"{type(exc).__name__}: {exc}"
                 query.reply_err(f"host failed: {self.failure}")
                 return
+            finally:
+                self.handling_s += time.perf_counter() - began
         query.reply(query.key_expr, reply, attachment=self._attachment)
+        if self._host.stopped:
+            self.stop_answered.set()
 
     def close(self) -> None:
         self._token.undeclare()
@@ -101,13 +120,12 @@ _DONE = object()  # the query's last reply has come
 
 
 class PendingCall:
-    """One call under way: a query to every host on the agent's key."""
+    """One call under way: a query to every host on the agent's key, through `querier` (made
+    by `host_querier`, declared once per host: cheaper per call than `Session.get`)."""
 
-    def __init__(
-        self, session: zenoh.Session, key: str | zenoh.KeyExpr, data: bytes, timeout_s: float
-    ) -> None:
+    def __init__(self, querier: zenoh.Querier, key: str, data: bytes, timeout_s: float) -> None:
         self._replies: queue.SimpleQueue[object] = queue.SimpleQueue()
-        self._session = session
+        self._querier = querier
         self._data = data
         self._timeout_s = timeout_s
         self._deadline = time.monotonic() + timeout_s
@@ -117,17 +135,11 @@ class PendingCall:
 
     def _send(self) -> None:
         # Called on zenoh's thread (indirect=False: no extra thread per reply); only enqueues.
+        # The querier's own timeout is the call's; `wait` keeps to the deadline on a resend.
         handler = zenoh.handlers.Callback(
             self._replies.put, lambda: self._replies.put(_DONE), indirect=False
         )
-        self._session.get(
-            self._key,
-            handler,
-            payload=self._data,
-            target=zenoh.QueryTarget.ALL,
-            consolidation=zenoh.ConsolidationMode.NONE,
-            timeout=max(0.001, self._deadline - time.monotonic()),
-        )
+        self._querier.get(handler, payload=self._data)
 
     def wait(
         self,
