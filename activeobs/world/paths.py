@@ -363,6 +363,28 @@ class _Tree:
     pred: NDArray[np.int32]
 
 
+def _box_directions(
+    xy: FloatArray, box: tuple[IntArray | FloatArray, ...]
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """Seen from xy[i], box i (x_lo, x_hi, y_lo, y_hi): its least distance, its corners
+    relative to xy[i], and the least and greatest direction of its corners (from outside it
+    the box spans less than pi: corners are taken relative to the first)."""
+    x_lo, x_hi, y_lo, y_hi = box
+    px, py = xy[:, 0], xy[:, 1]
+    gap_x = np.maximum(np.maximum(x_lo - px, px - x_hi), 0.0)
+    gap_y = np.maximum(np.maximum(y_lo - py, py - y_hi), 0.0)
+    near_m = np.hypot(gap_x, gap_y)
+    corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
+    corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
+    angle = np.arctan2(corner_y, corner_x)
+    spread = angle - angle[:, :1]
+    spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
+    spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
+    lo = angle[:, 0] + _fold_last(np.minimum, spread)
+    hi = angle[:, 0] + _fold_last(np.maximum, spread)
+    return near_m, corner_x, corner_y, lo, hi
+
+
 class PathPlanner:
     """Plans on a visibility graph built once for one floor plan and robot radius."""
 
@@ -656,20 +678,8 @@ class PathPlanner:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Seen from xy[i], box i's farthest distance and the directions it spans, as a middle
         and a half width (more than pi when xy[i] is in or at the box: every direction)."""
-        x_lo, x_hi, y_lo, y_hi = box
-        px, py = xy[:, 0], xy[:, 1]
-        gap_x = np.maximum(np.maximum(x_lo - px, px - x_hi), 0.0)
-        gap_y = np.maximum(np.maximum(y_lo - py, py - y_hi), 0.0)
-        near_m = np.hypot(gap_x, gap_y)
-        corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
-        corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
+        near_m, corner_x, corner_y, lo, hi = _box_directions(xy, box)
         far_m = np.sqrt(_fold_last(np.maximum, corner_x * corner_x + corner_y * corner_y))
-        angle = np.arctan2(corner_y, corner_x)
-        spread = angle - angle[:, :1]
-        spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
-        spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + _fold_last(np.minimum, spread)
-        hi = angle[:, 0] + _fold_last(np.maximum, spread)
         # From in or at the box: every direction.
         half = np.where(near_m <= 2.0 * _CELL_PAD_M, 4.0, 0.5 * (hi - lo))
         return far_m, 0.5 * (lo + hi), half
@@ -732,20 +742,8 @@ class PathPlanner:
         """Whether each box (x_lo, x_hi, y_lo, y_hi) lies wholly behind obstacles seen from
         xy[i] (origin[i] in `ranges`): every bin of directions it spans holds a value below its
         least distance."""
-        x_lo, x_hi, y_lo, y_hi = box
-        px, py = xy[:, 0], xy[:, 1]
-        gap_x = np.maximum(np.maximum(x_lo - px, px - x_hi), 0.0)
-        gap_y = np.maximum(np.maximum(y_lo - py, py - y_hi), 0.0)
-        near_m = np.hypot(gap_x, gap_y)
-        corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
-        corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
-        angle = np.arctan2(corner_y, corner_x)
-        # From outside it, the box spans less than pi: corners relative to the first.
-        spread = angle - angle[:, :1]
-        spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
-        spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + _fold_last(np.minimum, spread) - _ANGLE_PAD_RAD
-        hi = angle[:, 0] + _fold_last(np.maximum, spread) + _ANGLE_PAD_RAD
+        near_m, _, _, lo, hi = _box_directions(xy, box)
+        lo, hi = lo - _ANGLE_PAD_RAD, hi + _ANGLE_PAD_RAD
         first = np.floor((lo + math.pi) * _BIN_SCALE).astype(np.int64)
         last = np.floor((hi + math.pi) * _BIN_SCALE).astype(np.int64)
         wrap = np.where(first < 0, _BINS, 0)
