@@ -90,12 +90,16 @@ class RunContext:
     def services(self) -> FloorPlanServices:
         if self._services is None:
             from activeobs.agents.map_services import FloorPlanServices
-            from activeobs.sim.world_sim import WorldSim
 
             # The built-in simulator plans on the same map with the same robot radius: one
-            # path planner (and one cache) for both, half the set-up of a large map.
-            sim = self._simulator
-            paths = sim.planner if isinstance(sim, WorldSim) else None
+            # path planner (and one cache) for both, half the set-up of a large map. (A process
+            # that hosts one agent has no simulator, and does not import it.)
+            paths = None
+            if self._simulator is not None:
+                from activeobs.sim.world_sim import WorldSim
+
+                if isinstance(self._simulator, WorldSim):
+                    paths = self._simulator.planner
             self._services = FloorPlanServices.from_scenario(self.scenario, planner=paths)
         return self._services
 
