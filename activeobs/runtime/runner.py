@@ -69,9 +69,9 @@ _HOOKS = ("tick", "idle")
 
 
 def _overrides(agent: Agent, hook: str) -> bool:
-    """Whether `agent` changes what the runtime's `hook` does (tick, idle, begin_tick,
-    begin_idle), itself or through its `on_` hook."""
-    names = (hook,) if hook.startswith("begin_") else (hook, f"on_{hook}", f"begin_{hook}")
+    """Whether `agent` changes what Agent's `hook` does (tick and idle: itself, through its
+    `on_` hook or its `begin_` hook; any other: itself)."""
+    names = (hook, f"on_{hook}", f"begin_{hook}") if hook in _HOOKS else (hook,)
     return any(getattr(type(agent), n) is not getattr(Agent, n) for n in names)
 
 
@@ -110,6 +110,7 @@ class Runtime:
         self._concurrent = {
             hook: any(_overrides(a, f"begin_{hook}") for a in agents) for hook in _HOOKS
         }
+        self._waking = [a for a in agents if _overrides(a, "wake_at_s")]
         self._world = world
         self._tick_s = tick_s
         self._max_time_s = max_time_s
@@ -201,7 +202,7 @@ class Runtime:
             upcoming = self._world.next_event_s()
             if upcoming is not None and upcoming < target:
                 target = max(upcoming, now)
-            for agent in self._agents:
+            for agent in self._waking:
                 wake = agent.wake_at_s()
                 if wake is not None and now < wake < target:
                     target = wake

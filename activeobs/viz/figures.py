@@ -65,6 +65,9 @@ END_COLOUR = "#111111"
 FORMATS = ("png",)
 ALL_FORMATS = ("png", "svg")
 DPI = 130
+# Titles at a fixed height above their axes, where matplotlib would put them (nothing is drawn
+# above these axes): its automatic placement lays out every tick label once more per axes.
+TITLE_Y = 1.0
 
 # Marker sizes for the library's 16 m x 10 m room; other rooms scale them by their diagonal.
 ARROW_SPACING_M = 2.0
@@ -420,6 +423,7 @@ def trajectories_figure(
             f"{scheme}: path {m.path_length_m:.1f} m, time {m.total_time_s:.0f} s"
             + (f"; {observed}" if observed else "; no observation"),
             color=_colour(scheme),
+            y=TITLE_Y,
             fontweight="bold",
             fontsize=10,
         )
@@ -487,7 +491,7 @@ def path_time_figure(records: Sequence[RunRecord]) -> Figure:
             )
         ax.set_ylim(0, max(m + s for m, s in zip(means, sds, strict=True)) * 1.22)
         ax.set_ylabel(f"{what} ({unit})")
-        ax.set_title(f"{what}, mean ± sd", fontsize=10.5)
+        ax.set_title(f"{what}, mean ± sd", fontsize=10.5, y=TITLE_Y)
         ax.spines[["top", "right"]].set_visible(False)
     fig.suptitle(f"Path length and time per scheme ({runs_text} each)", fontsize=11)
     return fig
@@ -595,6 +599,7 @@ def step_times_figure(records: Sequence[RunRecord]) -> Figure:
             f"{scheme}: total {m.total_time_s:.0f} s = task {m.task_time_s:.0f} + verify "
             f"{m.verify_time_s:.0f} + search {m.search_time_s:.0f} (seed {m.seed})",
             color=_colour(scheme),
+            y=TITLE_Y,
             fontweight="bold",
             fontsize=10,
         )
@@ -747,6 +752,7 @@ def timeline_figure(
             f"{scheme}: done at {m.total_time_s:.0f} s; {_count(suspensions, 'suspension')}, "
             f"{failures} failed, {cancels} cancelled (seed {m.seed})",
             color=_colour(scheme),
+            y=TITLE_Y,
             fontweight="bold",
             fontsize=9.5,
             loc="left",
