@@ -323,25 +323,13 @@ class SchedulerAgent(Agent):
 
     def next_tick_s(self) -> float | None:
         # The deadline watch runs only while an observation holds a suspended behavior.
-        if self._admission is Admission.PAPER:
-            return math.inf  # Algorithm 4 as written never preempts
-        grant, current = self._grant, self._current
         # What on_tick checks, but the robot's pose: held-back robot news must leave it alone.
-        if (
-            grant is None
-            or not grant.confirmed
-            or current is None
-            or current.state is not StepState.SUSPENDED
-            or current.started_at_s is None
-            or current.step.max_duration_s is None
-            or current.step.target_place is None
-        ):
-            return math.inf
-        return None
+        return None if self._watched() is not None else math.inf
 
-    def on_tick(self, now_s: float) -> None:
-        grant = self._grant
-        current = self._current
+    def _watched(self) -> tuple[_Grant, _Running] | None:
+        """The confirmed grant and the suspended step whose deadline the watch keeps, if any
+        (none under the paper's admission: Algorithm 4 as written never preempts)."""
+        grant, current = self._grant, self._current
         if (
             self._admission is Admission.PAPER
             or grant is None
@@ -351,9 +339,18 @@ class SchedulerAgent(Agent):
             or current.started_at_s is None
             or current.step.max_duration_s is None
             or current.step.target_place is None
-            or self._pose is None
         ):
+            return None
+        return grant, current
+
+    def on_tick(self, now_s: float) -> None:
+        watched = self._watched()
+        if watched is None or self._pose is None:
             return
+        grant, current = watched
+        # Checked by _watched; mypy does not carry the narrowing through the tuple.
+        assert current.started_at_s is not None and current.step.max_duration_s is not None
+        assert current.step.target_place is not None
         back_s = self._estimator.travel_s(
             self._pose, self._estimator.access_pose(current.step.target_place)
         )

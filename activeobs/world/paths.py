@@ -376,13 +376,19 @@ def _box_directions(
     near_m = np.hypot(gap_x, gap_y)
     corner_x = np.stack([x_lo, x_hi, x_hi, x_lo], axis=1) - px[:, None]
     corner_y = np.stack([y_lo, y_lo, y_hi, y_hi], axis=1) - py[:, None]
-    angle = np.arctan2(corner_y, corner_x)
+    lo, hi = _direction_span(np.arctan2(corner_y, corner_x))
+    return near_m, corner_x, corner_y, lo, hi
+
+
+def _direction_span(angle: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Row i's least and greatest direction, each taken relative to the row's first in
+    (-pi, pi]: from outside a convex shape its vertices lie within less than pi of each other."""
     spread = angle - angle[:, :1]
     spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
     spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
     lo = angle[:, 0] + _fold_last(np.minimum, spread)
     hi = angle[:, 0] + _fold_last(np.maximum, spread)
-    return near_m, corner_x, corner_y, lo, hi
+    return lo, hi
 
 
 class PathPlanner:
@@ -870,14 +876,7 @@ class PathPlanner:
         around = near_m <= DEGENERATE_M
         dx = self._blockers.vx[obstacle] - origins[origin, 0:1]
         dy = self._blockers.vy[obstacle] - origins[origin, 1:2]
-        angle = np.arctan2(dy, dx)
-        # Each vertex's direction relative to the first, in (-pi, pi]: from outside a convex
-        # obstacle they all lie within less than pi of each other.
-        spread = angle - angle[:, :1]
-        spread -= np.where(spread > math.pi, 2.0 * math.pi, 0.0)
-        spread += np.where(spread <= -math.pi, 2.0 * math.pi, 0.0)
-        lo = angle[:, 0] + _fold_last(np.minimum, spread)
-        hi = angle[:, 0] + _fold_last(np.maximum, spread)
+        lo, hi = _direction_span(np.arctan2(dy, dx))
         full = ((hi - lo) >= _FULL_SPREAD_RAD) | around
         # Shift each interval to start in [-pi, pi): it may then end beyond pi.
         shift = np.where((lo < -math.pi) & ~full, 2.0 * math.pi, 0.0)
