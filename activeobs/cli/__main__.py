@@ -1,5 +1,5 @@
 """`python -m activeobs.cli` runs the same app as the `activeobs` console script."""
 
-from activeobs.cli.main import app
+from activeobs.cli.main import main
 
-app()
+main()

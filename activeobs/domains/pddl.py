@@ -61,6 +61,7 @@ class PddlDomain(Domain):
         self.regions: Mapping[str, str | None] = MappingProxyType(
             {p.name: p.region for p in scenario.world.places}
         )
+        self._goal_objects: dict[Fact, tuple[str, ...]] = {}
         behaviors = definition.behaviors
         self._here = behaviors.robot.here
         self._robot_at = behaviors.robot.at
@@ -116,7 +117,11 @@ class PddlDomain(Domain):
         return self.definition.initial_robot_facts()
 
     def goal_objects(self, goal: Fact) -> tuple[str, ...]:
-        return tuple(a for a in goal.args if a in self.object_types)
+        # Asked on every idle round while a plan is held: a run has only a few goals.
+        found = self._goal_objects.get(goal)
+        if found is None:
+            found = self._goal_objects[goal] = tuple(a for a in goal.args if a in self.object_types)
+        return found
 
     def candidate_places(self, obj: str) -> tuple[str, ...]:
         """Every place that can hold `obj`, by the types of its locating predicate."""
@@ -256,11 +261,18 @@ class PddlDomain(Domain):
             if routed is not None:
                 return routed
             planner = planner.fallback  # a state the router cannot express
-        problem, costs = self.build_problem(state, travel, stand_ins)
-        if memo is None:
+        places, objects = self._names(state, stand_ins)
+        costs = self._travel_costs(state, places, travel, stand_ins)
+
+        def solve() -> PlanResult:
+            problem = self._problem(state, places, objects, costs, stand_ins)
             return planner.solve(problem, timeout_s)
+
+        if memo is None:
+            return solve()
+        # The key is known before the problem is built: a hit builds nothing.
         key = (self.name, repr(state), tuple(sorted(stand_ins.items())), costs)
-        return memo.solve(key, lambda: planner.solve(problem, timeout_s))
+        return memo.solve(key, solve)
 
     def build_problem(
         self,
@@ -273,17 +285,60 @@ class PddlDomain(Domain):
         `stand_ins` maps stand-in place names to the real places whose type and costs they
         take."""
         stand_ins = stand_ins or {}
-        problem = self.definition.new_problem(self.name)
-        names = {o.name for o in problem.all_objects}  # the domain's constants
-        mentioned = [a for f in (*state.facts, *state.goals) for a in f.args if a not in names]
+        places, objects = self._names(state, stand_ins)
+        costs = self._travel_costs(state, places, travel, stand_ins)
+        return self._problem(state, places, objects, costs, stand_ins), costs
+
+    @cached_property
+    def _constants(self) -> frozenset[str]:
+        return frozenset(o.name for o in self.definition.template.all_objects)
+
+    def _names(
+        self, state: PlanningState, stand_ins: Mapping[str, str]
+    ) -> tuple[list[str], list[str]]:
+        """The places and objects `state` names besides the domain's constants, sorted."""
+        constants = self._constants
+        mentioned = [a for f in (*state.facts, *state.goals) for a in f.args if a not in constants]
         places = sorted(
             {a for a in mentioned if a in self.place_types or a in stand_ins}
-            | ({state.robot_at} - names)
+            | ({state.robot_at} - constants)
         )
         objects = sorted({a for a in mentioned if a in self.object_types})
         unknown = sorted(set(mentioned) - set(places) - set(objects))
         if unknown:
             raise ValueError(f"planning state names what the scenario does not: {unknown}")
+        return places, objects
+
+    def _travel_costs(
+        self,
+        state: PlanningState,
+        places: Sequence[str],
+        travel: Travel,
+        stand_ins: Mapping[str, str],
+    ) -> tuple[tuple[str, str, int | None], ...]:
+        """(origin, destination, cost units or None: no trip) for each trip a plan may make."""
+        if not self.definition.has_action_costs:
+            return ()  # a plan that pays for nothing needs no travel times
+        pairs = self.trips(state, [p for p in places if p != self._here], state.goals)
+        real = [(stand_ins.get(a, a), stand_ins.get(b, b)) for a, b in pairs]
+        asked = sorted({(a, b) for a, b in real if a != b})
+        times = dict(zip(asked, travel(asked), strict=True)) if asked else {}
+        costs: list[tuple[str, str, int | None]] = []
+        for (origin, destination), (a, b) in zip(pairs, real, strict=True):
+            seconds = 0.0 if a == b else times[(a, b)]
+            units = _cost_units(f"travel {origin} -> {destination}", seconds, self._units_per_s)
+            costs.append((origin, destination, units))
+        return tuple(costs)
+
+    def _problem(
+        self,
+        state: PlanningState,
+        places: Sequence[str],
+        objects: Sequence[str],
+        costs: Sequence[tuple[str, str, int | None]],
+        stand_ins: Mapping[str, str],
+    ) -> Problem:
+        problem = self.definition.new_problem(self.name)
         typed: dict[str, Object] = {o.name: o for o in problem.all_objects}
         for name in places:
             type_name = self.place_types[stand_ins.get(name, name)]
@@ -302,22 +357,12 @@ class PddlDomain(Domain):
             if spec.cost_function is not None:
                 units = _cost_units(spec.name, spec.nominal_duration_s or 0.0, self._units_per_s)
                 problem.set_initial_value(problem.fluent(spec.cost_function)(), units)
-
-        if not self.definition.has_action_costs:
-            return problem, ()  # a plan that pays for nothing needs no travel times
-        pairs = self.trips(state, [p for p in places if p != self._here], state.goals)
-        real = [(stand_ins.get(a, a), stand_ins.get(b, b)) for a, b in pairs]
-        asked = sorted({(a, b) for a, b in real if a != b})
-        times = dict(zip(asked, travel(asked), strict=True)) if asked else {}
-        cost_fluent = problem.fluent(self._travel_function) if pairs else None
-        costs: list[tuple[str, str, int | None]] = []
-        for (origin, destination), (a, b) in zip(pairs, real, strict=True):
-            seconds = 0.0 if a == b else times[(a, b)]
-            units = _cost_units(f"travel {origin} -> {destination}", seconds, self._units_per_s)
-            costs.append((origin, destination, units))
-            if units is not None and cost_fluent is not None:
-                problem.set_initial_value(cost_fluent(typed[origin], typed[destination]), units)
-        return problem, tuple(costs)
+        if costs:
+            cost_fluent = problem.fluent(self._travel_function)
+            for origin, destination, units in costs:
+                if units is not None:
+                    problem.set_initial_value(cost_fluent(typed[origin], typed[destination]), units)
+        return problem
 
     def to_steps(
         self,

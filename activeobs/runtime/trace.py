@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,8 +103,8 @@ class TraceRecorder:
         if types is not None:
             # A tag inside a string value has its quotes escaped, so this keeps every record
             # of those types, and a few more at most (a nested message of that type).
-            tags = [b'"type":' + _ENCODER.encode(t) for t in types]
-            lines = [line for line in lines if any(tag in line for tag in tags)]
+            tags = re.compile(b"|".join(re.escape(b'"type":' + _ENCODER.encode(t)) for t in types))
+            lines = [line for line in lines if tags.search(line)]
         # One decode of our own lines as a JSON array, faster than one per line.
         decoded: list[dict[str, Any]] = msgspec.json.decode(b"[" + b",".join(lines) + b"]")
         return decoded

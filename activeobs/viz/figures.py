@@ -802,7 +802,9 @@ def save_figure(
             buffer = io.BytesIO()
             # No dates or software versions in the files: same results, same bytes.
             metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
-            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
+            # zlib's fastest level: half the encoding time of its default, files 4 % larger.
+            extra: dict[str, Any] = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata, **extra)
             written.append(write_bytes_atomic(out_dir / f"{stem}.{fmt}", buffer.getvalue()))
     for fmt in ALL_FORMATS:
         if fmt not in formats:

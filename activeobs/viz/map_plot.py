@@ -90,6 +90,13 @@ def _object_label_anchor(place: Place, stack: int) -> tuple[float, float, str, s
     return x2 + 0.15, y2 + ny_ * (0.2 + step_m), "left", "center"
 
 
+# A text's alignment -> the point of its box at its anchor, as a fraction of the box.
+_ANCHOR_RELPOS = {
+    (ha, va): (x, y)
+    for ha, x in (("left", 0.0), ("center", 0.5), ("right", 1.0))
+    for va, y in (("bottom", 0.0), ("center", 0.5), ("top", 1.0))
+}
+
 LABEL_ALL_UP_TO = 12  # objects; past that, only those the tasks name get a label
 
 
@@ -128,6 +135,12 @@ def draw_map(
         ax.add_patch(PolygonPatch(list(wall.exterior.coords), closed=True, fc=WALL_COLOUR))
 
     colours = place_colours(scenario)
+    # One collection for every slot and one for every object: a scatter call per place costs
+    # more than drawing its points.
+    slot_xy = [xy for place in plan.places.values() for xy in place.marker_slots]
+    if slot_xy:
+        xs, ys = zip(*slot_xy, strict=True)
+        ax.scatter(xs, ys, s=14, c=SLOT_COLOUR, edgecolors="black", linewidths=0.4, zorder=4)
     for place in plan.places.values():
         colour = colours[place.type]
         ax.add_patch(
@@ -135,8 +148,6 @@ def draw_map(
                 list(place.polygon.exterior.coords), closed=True, fc=colour, ec="black", lw=0.8
             )
         )
-        xs, ys = zip(*place.marker_slots, strict=True)
-        ax.scatter(xs, ys, s=14, c=SLOT_COLOUR, edgecolors="black", linewidths=0.4, zorder=4)
         x, y, ha, va, rotation = _label_anchor(place)
         ax.text(x, y, place.name.replace("_", " "), ha=ha, va=va, rotation=rotation, fontsize=8.5)
         if show_access_poses:
@@ -150,14 +161,16 @@ def draw_map(
     object_handles: list[Line2D] = []
     slots = _object_slots(plan, places_of_objects)
     labelled = _labelled_objects(scenario)
-    for i, (obj, (place_name, (bx, by))) in enumerate(slots.items()):
-        colour = OBJECT_COLOURS[i % len(OBJECT_COLOURS)]
+    object_colours = [OBJECT_COLOURS[i % len(OBJECT_COLOURS)] for i in range(len(slots))]
+    if slots:
+        bxs, bys = zip(*(xy for _, xy in slots.values()), strict=True)
+        ax.scatter(bxs, bys, s=60, c=object_colours, marker="s", edgecolors="white", zorder=5)
+    for colour, (obj, (place_name, (bx, by))) in zip(object_colours, slots.items(), strict=True):
         object_handles.append(
             Line2D(
                 [], [], marker="s", ls="", mfc=colour, mec="white", label=f"{obj} at {place_name}"
             )
         )
-        ax.scatter([bx], [by], s=60, c=colour, marker="s", edgecolors="white", zorder=5)
         if obj not in labelled:
             continue
         place = plan.place(place_name)
@@ -172,7 +185,16 @@ def draw_map(
             color=colour,
             ha=ha,
             va=va,
-            arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.6, "shrinkA": 1},
+            # The line starts at the text's anchor, the side its alignment turns to the object,
+            # rather than being clipped against the text's box (a Bezier search per label).
+            arrowprops={
+                "arrowstyle": "-",
+                "color": colour,
+                "lw": 0.6,
+                "patchA": None,
+                "relpos": _ANCHOR_RELPOS[ha, va],
+                "shrinkA": 2,
+            },
             zorder=6,
         )
 

@@ -102,7 +102,25 @@ class MotionModel:
         return tuple(out)
 
     def travel_time_s(self, start: Pose2D, path: Path, final_yaw_rad: float | None) -> float:
-        return sum(p.duration_s for p in self.primitives(start, path, final_yaw_rad))
+        """The summed durations of `primitives(...)`, the same float, without building them:
+        agents ask this for every detour they weigh."""
+        durations: list[float] = []
+        yaw_rad = start.yaw_rad
+        for a, b in itertools.pairwise(path.waypoints):
+            length_m = math.dist(a, b)
+            if length_m <= 0.0:
+                continue
+            towards_rad = heading(a, b)
+            turn_rad = abs(wrap_angle(towards_rad - yaw_rad))
+            if turn_rad > _MIN_TURN_RAD:
+                durations.append(turn_rad / self.angular_speed_radps)
+                yaw_rad = wrap_angle(towards_rad)
+            durations.append(length_m / self.linear_speed_mps)
+        if final_yaw_rad is not None:
+            turn_rad = abs(wrap_angle(final_yaw_rad - yaw_rad))
+            if turn_rad > _MIN_TURN_RAD:
+                durations.append(turn_rad / self.angular_speed_radps)
+        return sum(durations)
 
 
 class NavigationEstimator:

@@ -111,3 +111,23 @@ def test_travel_table_equals_one_estimate_per_pair(
                 expected = math.inf
             assert table[i, j] == expected
     assert math.isinf(table[0, -1]) and math.isfinite(table[0, 0])
+
+
+_COORD = st.floats(min_value=-20.0, max_value=20.0, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    points=st.lists(st.tuples(_COORD, _COORD), min_size=1, max_size=6),
+    yaw=st.floats(min_value=-4.0, max_value=4.0),
+    final=st.one_of(st.none(), st.floats(min_value=-4.0, max_value=4.0)),
+)
+def test_travel_time_is_exactly_the_summed_primitives(
+    points: list[tuple[float, float]], yaw: float, final: float | None
+) -> None:
+    # Agents cost detours with travel_time_s and the simulator drives the primitives: the
+    # same float, or an estimate would differ from the drive it predicts.
+    path = Path.through(points)
+    start = Pose2D(points[0][0], points[0][1], yaw)
+    expected = sum(p.duration_s for p in MOTION.primitives(start, path, final))
+    assert MOTION.travel_time_s(start, path, final) == expected
