@@ -17,7 +17,6 @@ is a `HostFailedError`: the caller restarts the host and repeats the call.
 
 from __future__ import annotations
 
-import queue
 import threading
 import time
 from collections.abc import Callable
@@ -36,7 +35,7 @@ from activeobs.runtime.remote import (
 from activeobs.transport.config import TransportConfig
 
 HOST = "host"
-POLL_S = 0.05  # how often a waiting call looks at whether its host is still there
+POLL_S = 0.05  # how often a wait for a token looks at whether its host is still there
 RESEND_PAUSE_S = 0.01  # before sending again a query that found no host to go to
 
 
@@ -116,30 +115,26 @@ class ZenohHostServer:
         self._queryable.undeclare()
 
 
-_DONE = object()  # the query's last reply has come
-
-
 class PendingCall:
     """One call under way: a query to every host on the agent's key, through `querier` (made
     by `host_querier`, declared once per host: cheaper per call than `Session.get`)."""
 
     def __init__(self, querier: zenoh.Querier, key: str, data: bytes, timeout_s: float) -> None:
-        self._replies: queue.SimpleQueue[object] = queue.SimpleQueue()
         self._querier = querier
         self._data = data
         self._timeout_s = timeout_s
         self._deadline = time.monotonic() + timeout_s
         self._key = key
         self.resent = 0
-        self._send()
+        self._replies = self._send()
 
-    def _send(self) -> None:
-        # Called on zenoh's thread (indirect=False: no extra thread per reply); only enqueues.
-        # The querier's own timeout is the call's; `wait` keeps to the deadline on a resend.
-        handler = zenoh.handlers.Callback(
-            self._replies.put, lambda: self._replies.put(_DONE), indirect=False
-        )
-        self._querier.get(handler, payload=self._data)
+    def _send(self) -> zenoh.Handler[zenoh.Reply]:
+        # zenoh's own channel, read with a blocking `recv`: a reply wakes this thread directly,
+        # without a Python callback on zenoh's thread handing it over (a GIL switch and a
+        # wake-up less per call). The query ends, closing the channel, when every host
+        # reached has answered, when the link to a host closes (its process died), or at the
+        # querier's timeout, which is the call's.
+        return self._querier.get(payload=self._data)
 
     def wait(
         self,
@@ -154,40 +149,32 @@ class PendingCall:
         """The first acceptable reply and the incarnation that sent it. `accept(incarnation)`
         says why a replier is not acceptable ("" if it is); `gone()` why the host cannot
         answer any more (its process died: "" while it may); other replies go to `rejected`.
-        Raises HostFailedError. Waits in short slices, so that Ctrl-C is never held up.
+        Raises HostFailedError. Ctrl-C interrupts the wait (zenoh's `recv` checks signals).
 
         A query that ends without any reply while the host is there (its token is known, its
         process runs) found no route to it yet: a declaration still under way, as just after a
-        start. It is sent again, after RESEND_PAUSE_S, until the call's timeout."""
+        start. It is sent again, after RESEND_PAUSE_S, until the call's timeout (a query sent
+        again has the querier's whole timeout: such a call may take up to twice as long)."""
         problems: list[str] = []
         replies = 0
         while True:
-            remaining = self._deadline - time.monotonic()
             try:
-                item = self._replies.get(timeout=max(0.0, min(POLL_S, remaining)))
-            except queue.Empty:
-                reason = gone()
-                if reason:
-                    raise HostFailedError(reason) from None
-                if remaining <= 0:
-                    raise HostFailedError(
-                        _with(f"no reply on {self._key} within {self._timeout_s:.1f} s", problems)
-                    ) from None
-                continue
-            if item is _DONE:
+                item = self._replies.recv()
+            except zenoh.ZError:  # the channel is closed: the query ended
                 reason = gone()
                 if replies == 0 and not reason and time.monotonic() < self._deadline:
                     time.sleep(RESEND_PAUSE_S)
                     self.resent += 1
-                    self._send()
+                    self._replies = self._send()
                     continue
-                raise HostFailedError(
-                    _with(
-                        f"no acceptable reply on {self._key}",
-                        [*problems, reason] if reason else problems,
-                    )
+                what = (
+                    f"no reply on {self._key} within {self._timeout_s:.1f} s"
+                    if time.monotonic() >= self._deadline and not reason
+                    else f"no acceptable reply on {self._key}"
                 )
-            assert isinstance(item, zenoh.Reply)
+                raise HostFailedError(
+                    _with(what, [*problems, reason] if reason else problems)
+                ) from None
             replies += 1
             problem = self._problem(item, request, agent, accept, tamper)
             if isinstance(problem, tuple):

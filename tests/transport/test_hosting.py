@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import pytest
@@ -195,3 +195,48 @@ def test_a_host_rejects_garbage_and_keeps_serving(net: Net) -> None:
         assert isinstance(answer, tuple) and answer[0].error == ""  # type: ignore[attr-defined]
     finally:
         server.close()
+
+
+def test_a_call_ends_when_the_link_to_its_host_closes(net: Net) -> None:
+    """The wait is a blocking read of the query's channel, not a poll: when the host's process
+    dies (here: its session closes while the call is unanswered), zenoh ends the query and the
+    call fails with why the host is gone, long before the call's timeout would say so."""
+    doomed = net.peer()
+    held: list[zenoh.Query] = []  # kept unanswered: no reply, no end of the query
+    queryable = doomed.declare_queryable(host_key(SITE, ROBOT, "probe"), held.append)
+    _wait_matching(net, "probe", 1)
+    held.clear()  # the probes of _wait_matching
+    key = host_key(SITE, ROBOT, "probe")
+    querier = host_querier(net.runtime, key, 30.0)
+    request = HostRequest(1, "start", 0.0)
+    died: list[str] = []
+    try:
+        pending = PendingCall(querier, key, encode_request(request), 30.0)
+        _wait_until(lambda: bool(held))
+        queryable.undeclare()
+        held.clear()
+        doomed.close()  # as when its process is killed: the link closes
+        net.others.remove(doomed)
+        died.append("its process was killed by SIGKILL")
+        with pytest.raises(HostFailedError) as failed:
+            pending.wait(
+                request,
+                "probe",
+                accept=lambda inc: "",
+                gone=lambda: died[0] if died else "",
+                rejected=lambda problem: None,
+            )
+        assert "killed by SIGKILL" in str(failed.value)
+        assert "Timeout" not in str(failed.value)  # zenoh's timeout reply: 30 s later
+    finally:
+        querier.undeclare()
+
+
+def _wait_until(ready: Callable[[], bool]) -> None:
+    import time
+
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
+    while not ready():
+        if time.monotonic() > deadline:
+            raise AssertionError("not ready in time")
+        time.sleep(0.01)
