@@ -110,6 +110,13 @@ class Agent:
     def begin_idle(self, now_s: float) -> Callable[[], None] | None:
         return None
 
+    def begin_start(self) -> Callable[[], None] | None:
+        """As `begin_tick`, for `start`: agents in other processes start together."""
+        return None
+
+    def begin_stop(self) -> Callable[[], None] | None:
+        return None
+
     def stop(self) -> None:
         self.on_stop()
 

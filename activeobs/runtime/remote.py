@@ -540,12 +540,20 @@ class RemoteAgent(Agent):
         return forward
 
     def start(self) -> None:
-        reply = self._call("start")
-        self._hooks = frozenset(reply.hooks)
-        for index, pattern in enumerate(reply.subscriptions):
-            ignores = tuple(rule for rule in reply.ignores if rule.pattern == pattern)
-            self.subscribe(pattern, _Forward(self, index, ignores))
-        self._apply(reply)
+        self.begin_start()()
+
+    def begin_start(self) -> Callable[[], None]:
+        waiter = self._begin("start")
+
+        def finish() -> None:
+            reply = waiter()
+            self._hooks = frozenset(reply.hooks)
+            for index, pattern in enumerate(reply.subscriptions):
+                ignores = tuple(rule for rule in reply.ignores if rule.pattern == pattern)
+                self.subscribe(pattern, _Forward(self, index, ignores))
+            self._apply(reply)
+
+        return finish
 
     # An agent without a tick or idle hook does nothing there: no call is needed.
     def tick(self, now_s: float) -> None:
@@ -592,7 +600,11 @@ class RemoteAgent(Agent):
         return self._wake_at_s
 
     def stop(self) -> None:
-        self._apply(self._call("stop"))
+        self.begin_stop()()
+
+    def begin_stop(self) -> Callable[[], None]:
+        waiter = self._begin("stop")
+        return lambda: self._apply(waiter())
 
 
 def hosted(

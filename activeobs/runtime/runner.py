@@ -66,6 +66,7 @@ class RunOutcome:
 
 
 _HOOKS = ("tick", "idle")
+_LIFECYCLE = ("start", "stop")  # every agent takes part, overriding them or not
 
 
 def _overrides(agent: Agent, hook: str) -> bool:
@@ -108,7 +109,8 @@ class Runtime:
         # hooks, and skipping them is a fifth of an in-process run's time.
         self._acting = {hook: [a for a in agents if _overrides(a, hook)] for hook in _HOOKS}
         self._concurrent = {
-            hook: any(_overrides(a, f"begin_{hook}") for a in agents) for hook in _HOOKS
+            hook: any(_overrides(a, f"begin_{hook}") for a in agents)
+            for hook in (*_HOOKS, *_LIFECYCLE)
         }
         self._waking = [a for a in agents if _overrides(a, "wake_at_s")]
         self._world = world
@@ -157,17 +159,13 @@ class Runtime:
         self._bus.subscribe("**", self._on_any, subscriber="runtime")
         for agent in self._agents:
             agent.attach(self._bus, self._clock)
-        for agent in self._agents:
-            with _naming(agent, "start"):
-                agent.start()
+        self._each("start")
         self._settle()
         if isinstance(self._clock, WallClock):
             self._run_wall(self._clock)
         else:
             self._run_virtual(self._clock)
-        for agent in self._agents:
-            with _naming(agent, "stop"):
-                agent.stop()
+        self._each("stop")
         end = self._clock.now_s()
         delivered = self._bus.delivered
         if self._finished is not None:
@@ -214,6 +212,31 @@ class Runtime:
             self._all("tick", target)
             self._settle()
             self._watch(target)
+
+    def _each(self, hook: str) -> None:
+        """Start (or stop) every agent in order. As with `_all`, agents in other processes are
+        begun first and completed in order: what they publish and subscribe is only recorded,
+        so the bus ends up as if they had started one after the other."""
+        if not self._concurrent[hook]:
+            for agent in self._agents:
+                with _naming(agent, hook):
+                    if hook == "start":
+                        agent.start()
+                    else:
+                        agent.stop()
+            return
+        started = []
+        for agent in self._agents:
+            with _naming(agent, hook):
+                started.append(agent.begin_start() if hook == "start" else agent.begin_stop())
+        for agent, done in zip(self._agents, started, strict=True):
+            with _naming(agent, hook):
+                if done is not None:
+                    done()
+                elif hook == "start":
+                    agent.start()
+                else:
+                    agent.stop()
 
     def _all(self, hook: str, now_s: float) -> None:
         """Tick (or idle) every agent in order. Agents in other processes are started first

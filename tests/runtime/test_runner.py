@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
 from activeobs.core.clock import VirtualClock
@@ -201,3 +203,50 @@ def test_a_world_whose_next_event_never_comes_raises_run_stalled() -> None:
 def test_agent_names_must_be_unique() -> None:
     with pytest.raises(ValueError, match="unique"):
         run([Recorder("twin"), Recorder("twin")], World())
+
+
+class Overlapping(Recorder):
+    """Starts and stops in two halves, as an agent in another process does; logs each."""
+
+    def __init__(self, name: str, log: list[str]) -> None:
+        super().__init__(name)
+        self._log = log
+
+    def begin_start(self) -> Callable[[], None]:
+        self._log.append(f"begin start {self.name}")
+        return lambda: self._log.append(f"end start {self.name}")
+
+    def begin_stop(self) -> Callable[[], None]:
+        self._log.append(f"begin stop {self.name}")
+        return lambda: self._log.append(f"end stop {self.name}")
+
+
+class InOrder(Recorder):
+    def __init__(self, name: str, log: list[str]) -> None:
+        super().__init__(name)
+        self._log = log
+
+    def on_start(self) -> None:
+        self._log.append(f"start {self.name}")
+
+    def on_stop(self) -> None:
+        self._log.append(f"stop {self.name}")
+
+
+def test_agents_in_other_processes_start_and_stop_together_and_complete_in_order() -> None:
+    log: list[str] = []
+    agents: list[Agent] = [Overlapping("a", log), InOrder("b", log), Overlapping("c", log)]
+    run(agents, World(), max_time_s=1.0)
+    # Begun together; completed (and the agents between started) in the agents' order.
+    assert log == [
+        "begin start a",
+        "begin start c",
+        "end start a",
+        "start b",
+        "end start c",
+        "begin stop a",
+        "begin stop c",
+        "end stop a",
+        "stop b",
+        "end stop c",
+    ]
