@@ -27,13 +27,12 @@ def main(repeats: int) -> None:
     context = RunContext.for_scenario(scenario)
     local = []
     for _ in range(repeats):
-        # A cold plan memo, as in a freshly started task decision process.
-        cold = RunContext(
-            scenario,
-            services=context.services,
-            domain=context.domain,
-            planner=make_planner("fast-downward"),
-        )
+        # As in a fresh process (and as each agent process starts): a cold plan memo, and a
+        # simulator and map services of its own, whose path caches are empty. They are built
+        # before the clock starts, as the agent processes build theirs before the run.
+        cold = RunContext(scenario, domain=context.domain, planner=make_planner("fast-downward"))
+        cold.simulator()
+        assert cold.services is not None
         t0 = time.perf_counter()
         art = run_scenario(scenario, "active", context=cold)
         local.append(time.perf_counter() - t0)
@@ -60,7 +59,7 @@ def main(repeats: int) -> None:
         calls, deferred = launch.calls, launch.deferred
     lo, re_ = statistics.median(local), statistics.median(remote)
     print(f"default active run, {art.metrics.messages} messages, median of {repeats}:")
-    print(f"  in-process (cold planner)  {lo:6.3f} s")
+    print(f"  in-process (cold caches)   {lo:6.3f} s")
     print(f"  10 agent processes, Zenoh  {re_:6.3f} s  ({re_ / lo:.1f}x)")
     print(f"  start-up of the processes  {statistics.median(startup):6.3f} s")
     print(f"  launch_run, all told       {statistics.median(total):6.3f} s")
