@@ -7,7 +7,7 @@ leak between agents and a run behaves as it would across processes.
 
 from __future__ import annotations
 
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -64,23 +64,6 @@ class _Subscription:
     subscriber: str
 
 
-# Runs of subscription indices (into a route's targets) begun together: one agent's each.
-_Early = tuple[tuple[int, ...], ...]
-
-
-def _starts_early(run: tuple[int, ...], handlers: list[Handler]) -> bool:
-    """One subscriber's subscriptions to a topic (their indices, in order) can be begun
-    early: one with a `begin`, or consecutive ones that can all be begun together."""
-    if len(run) == 1:
-        return getattr(handlers[0], "begin", None) is not None
-    consecutive = run[-1] - run[0] == len(run) - 1
-    return consecutive and all(getattr(h, "begin_with", None) is not None for h in handlers)
-
-
-def _completing(finish: Callable[[], None]) -> Handler:
-    return lambda _envelope: finish()
-
-
 class InProcessBus:
     """Deterministic single-threaded bus. Messages are queued and delivered by `dispatch`."""
 
@@ -91,8 +74,8 @@ class InProcessBus:
         self._serialize = serialize
         self._max_per_instant = max_messages_per_instant
         self._subs: list[_Subscription] = []
-        # topic -> its subscriptions, and those that may start early (see `_route`)
-        self._routes: dict[str, tuple[tuple[_Subscription, ...], _Early]] = {}
+        # topic -> its subscriptions, and which of them may start early (see `_deliver`)
+        self._routes: dict[str, tuple[tuple[_Subscription, ...], frozenset[int]]] = {}
         self._queue: deque[Envelope | bytes] = deque()
         self._seq = 0
         self._reply_handlers: dict[str, Handler] = {}
@@ -143,21 +126,20 @@ class InProcessBus:
         self.delivered += count
         return count
 
-    def _route(self, topic: str) -> tuple[tuple[_Subscription, ...], _Early]:
-        """The subscriptions a topic reaches, in subscription order, and the runs of them whose
-        handlers can start together: agents in other processes (a `begin`), each agent's
-        subscriptions to the topic begun as one (`begin_with`: one call for all of them) when
-        no other subscriber's lie between them, so that their outcome is queued in the same
-        place. Reply topics are used once: they are not kept."""
+    def _route(self, topic: str) -> tuple[tuple[_Subscription, ...], frozenset[int]]:
+        """The subscriptions a topic reaches, in subscription order, and the indices of those
+        whose handlers can start together: agents in other processes (a `begin`), each with
+        one subscription to the topic. Reply topics are used once: they are not kept."""
         route = self._routes.get(topic)
         if route is None:
             targets = tuple(s for s in self._subs if topic_matches(s.pattern, topic))
-            early: list[tuple[int, ...]] = []
-            for subscriber in dict.fromkeys(s.subscriber for s in targets):
-                run = tuple(i for i, s in enumerate(targets) if s.subscriber == subscriber)
-                if _starts_early(run, [targets[i].handler for i in run]):
-                    early.append(run)
-            route = (targets, tuple(early))
+            counts = Counter(s.subscriber for s in targets)
+            early = frozenset(
+                i
+                for i, s in enumerate(targets)
+                if getattr(s.handler, "begin", None) is not None and counts[s.subscriber] == 1
+            )
+            route = (targets, early)
             if not topic.startswith("_reply/"):
                 self._routes[topic] = route
         return route
@@ -175,14 +157,9 @@ class InProcessBus:
         # message); they are completed in subscription order, so the queue ends up as if they
         # had run one after the other.
         started: dict[int, Handler] = {}
-        for run in early:
-            first = targets[run[0]]
-            if len(run) == 1:
-                started[run[0]] = self._begin(first.subscriber, envelope, first.handler.begin)  # type: ignore[attr-defined]
-                continue
-            others = [targets[i].handler for i in run[1:]]
-            finishes = self._begin_with(first, others, envelope)
-            started.update(zip(run, finishes, strict=True))
+        for index in sorted(early):
+            sub = targets[index]
+            started[index] = self._begin(sub.subscriber, envelope, sub.handler.begin)  # type: ignore[attr-defined]
         for index, sub in enumerate(targets):
             self._call(sub.subscriber, started.get(index, sub.handler), envelope)
 
@@ -198,19 +175,6 @@ class InProcessBus:
         except Exception as exc:
             raise DeliveryError(subscriber, envelope, exc) from exc
         return lambda _envelope: finish()
-
-    @staticmethod
-    def _begin_with(
-        first: _Subscription, others: list[Handler], envelope: Envelope
-    ) -> list[Handler]:
-        """Start one agent's handlers of a message together; what is returned completes each."""
-        try:
-            finishes = first.handler.begin_with(envelope, others)  # type: ignore[attr-defined]
-        except (DeliveryError, LivelockError):
-            raise
-        except Exception as exc:
-            raise DeliveryError(first.subscriber, envelope, exc) from exc
-        return [_completing(finish) for finish in finishes]
 
     @staticmethod
     def _call(subscriber: str, handler: Handler, envelope: Envelope) -> None:

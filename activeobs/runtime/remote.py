@@ -88,11 +88,10 @@ class HostRequest(msgspec.Struct, frozen=True):
     restarted can tell a repeated call from a new one."""
 
     call_id: int
-    kind: str  # start | deliver | deliver_all | reply | tick | idle | sync | stop
+    kind: str  # start | deliver | reply | tick | idle | sync | stop
     t_s: float
     envelope: Envelope | None = None
     subscription: int = -1  # deliver: which of the agent's subscriptions matched
-    subscriptions: tuple[int, ...] = ()  # deliver_all: those that matched, handled in order
     reply_key: int = -1  # reply: which of the agent's requests this answers
     deferred: tuple[Deferred, ...] = ()  # applied first, in order (sync: nothing else)
     schema_version: int = SCHEMA_VERSION
@@ -350,10 +349,6 @@ class AgentHost:
         elif kind == "deliver":
             assert request.envelope is not None
             self._bus.handlers[request.subscription](request.envelope)
-        elif kind == "deliver_all":
-            assert request.envelope is not None
-            for index in request.subscriptions:
-                self._bus.handlers[index](request.envelope)
         elif kind == "reply":
             assert request.envelope is not None
             self._bus.reply_handlers.pop(request.reply_key)(request.envelope)
@@ -425,67 +420,22 @@ class _Forward:
     def __call__(self, envelope: Envelope) -> None:
         self.begin(envelope)()
 
-    def _ignored(self, envelope: Envelope) -> bool:
-        return bool(self._ignores) and any(rule.ignores(envelope.payload) for rule in self._ignores)
-
-    def _held(self, envelope: Envelope) -> bool:
-        agent = self._agent
-        return self._index in agent._quiet or (
-            agent.hold_back is not None and agent.hold_back(envelope, agent.name)
-        )
-
-    def _skip(self, envelope: Envelope) -> None:
-        # The handler would return at once: no call, nothing sent. Checking, it is held back
-        # instead, so that the host fails the run if the handler does act on it.
-        agent = self._agent
-        agent.deliveries_ignored += 1
-        if agent.check_ignored:
-            agent._defer(Deferred(self._index, agent.now_s(), envelope))
-
-    def _skipping(self, envelope: Envelope) -> Callable[[], None]:
-        return lambda: self._skip(envelope)
-
     def begin(self, envelope: Envelope) -> Callable[[], None]:
         agent = self._agent
-        if self._ignored(envelope):
-            self._skip(envelope)
+        if self._ignores and any(rule.ignores(envelope.payload) for rule in self._ignores):
+            # The handler would return at once: no call, nothing sent. Checking, it is held
+            # back instead, so that the host fails the run if the handler does act on it.
+            agent.deliveries_ignored += 1
+            if agent.check_ignored:
+                agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
-        if self._held(envelope):
-            agent.messages_held += 1
+        if self._index in agent._quiet or (
+            agent.hold_back is not None and agent.hold_back(envelope, agent.name)
+        ):
             agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
         waiter = agent._begin("deliver", envelope=envelope, subscription=self._index)
         return lambda: agent._apply(waiter())
-
-    def begin_with(self, envelope: Envelope, others: list[Handler]) -> list[Callable[[], None]]:
-        """This and more of the agent's subscriptions (consecutive on the bus) that one message
-        reaches, in one call; what is returned completes each, in order. Held back, or sent,
-        together: a quiet one is sent with the others (its handler then runs in order), so
-        that no hold-back rests on hints the call before it may change."""
-        agent = self._agent
-        forwards = [self, *(f for f in others if isinstance(f, _Forward) and f._agent is agent)]
-        if len(forwards) != 1 + len(others):
-            raise TypeError(f"agent {agent.name!r}: begin_with for another agent's handlers")
-        delivered = [f for f in forwards if not f._ignored(envelope)]
-        if delivered and not all(f._held(envelope) for f in delivered):
-            # Ignored ones before the first delivered are skipped now (held back, checking,
-            # they reach the host first, as they would have); those after it once it is done.
-            first = forwards.index(delivered[0])
-            for forward in forwards[:first]:
-                forward._skip(envelope)
-            indices = tuple(f._index for f in delivered)
-            waiter = agent._begin("deliver_all", envelope=envelope, subscriptions=indices)
-            finishes: list[Callable[[], None]] = [_nothing] * first
-            finishes.append(lambda: agent._apply(waiter()))
-            for forward in forwards[first + 1 :]:
-                if forward in delivered:
-                    finishes.append(_nothing)  # delivered by the call
-                else:
-                    finishes.append(forward._skipping(envelope))
-            return finishes
-        if delivered:
-            agent.messages_held += 1 - len(delivered)  # counted once, not by each `begin`
-        return [f.begin(envelope) for f in forwards]  # none of them makes a call
 
 
 def _nothing() -> None:
@@ -525,7 +475,6 @@ class RemoteAgent(Agent):
         self.check_ignored = check_ignored
         self.calls_made = 0
         self.deliveries_deferred = 0
-        self.messages_held = 0  # messages held back whole: each spares one call
         self.deliveries_ignored = 0
         self.syncs = 0  # calls made only to send held-back deliveries (too many waited)
 

@@ -91,7 +91,7 @@ CRASHES: dict[str, dict[int, str]] = {
     "task_exec.goto_shelf": {5: AFTER},
     "task_exec.goto_table": {12: BEFORE},
     "task_exec.fetch": {8: AFTER},
-    "task_exec.place": {8: BEFORE},
+    "task_exec.place": {10: BEFORE},
 }
 
 

@@ -78,8 +78,9 @@ def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
     # its own when too many waited (an agent whose hints skip most of its calls). Without
     # state_only, agents still hold back what they called quiet.
     syncs = sum(a.syncs for a in held) - sum(a.syncs for a in one_by_one)
-    # Counted by message: one reaching several of an agent's subscriptions is one call.
-    robot_news = sum(a.messages_held for a in held) - sum(a.messages_held for a in one_by_one)
+    robot_news = sum(a.deliveries_deferred for a in held) - sum(
+        a.deliveries_deferred for a in one_by_one
+    )
     assert robot_news > 0
     assert calls_after == calls_before - robot_news + syncs
     assert syncs <= sum(a.deliveries_deferred for a in held) // MAX_DEFERRED
@@ -543,78 +544,3 @@ def test_a_quiet_subscription_whose_handler_publishes_fails_the_run() -> None:
     bus.dispatch()
     with pytest.raises(RemoteAgentError, match=r"liar.*DeferralError: it published"):
         remote.stop()
-
-
-class _Twice(Agent):
-    """Two subscriptions to one topic, each answering in its own words."""
-
-    def on_start(self) -> None:
-        self.subscribe("ping", lambda e: self.publish("out", ScheduleRelease("first", 0.0)))
-        self.subscribe("ping", lambda e: self.publish("out", ScheduleRelease("second", 0.0)))
-
-
-def _said(agent: Agent, *, hosted: bool) -> tuple[list[str], RemoteAgent | None]:
-    """What reaches "out" and a later subscriber of "ping", for two pings."""
-    clock = VirtualClock()
-    bus = InProcessBus(clock)
-    remote = RemoteAgent(agent.name, LocalChannel(AgentHost(agent))) if hosted else None
-    participant = remote if remote is not None else agent
-    participant.attach(bus, clock)
-    said: list[str] = []
-    bus.subscribe("out", lambda e: said.append(e.payload.request_id), subscriber="test")  # type: ignore[union-attr]
-    participant.start()
-    bus.subscribe("ping", lambda e: said.append("test saw ping"), subscriber="test")
-    for _ in range(2):
-        bus.publish("ping", ScheduleRelease("r", 0.0), sender="test")
-        bus.dispatch()
-    return said, remote
-
-
-def test_a_message_to_several_subscriptions_of_an_agent_is_one_call() -> None:
-    local, _ = _said(_Twice("twice"), hosted=False)
-    said, remote = _said(_Twice("twice"), hosted=True)
-    assert remote is not None
-    assert said == local  # both handlers, in order, queued where they would be in-process
-    assert said.count("first") == said.count("second") == 2
-    assert remote.calls_made == 1 + 2  # start, then one call per ping
-
-
-class _Begun:
-    """A handler that can be begun alone or with others; logs what happens when."""
-
-    def __init__(self, name: str, log: list[str]) -> None:
-        self.name = name
-        self._log = log
-
-    def __call__(self, envelope: Envelope) -> None:
-        self._log.append(f"call {self.name}")
-
-    def begin(self, envelope: Envelope) -> Callable[[], None]:
-        self._log.append(f"begin {self.name}")
-        return lambda: self._log.append(f"end {self.name}")
-
-    def begin_with(self, envelope: Envelope, others: list[object]) -> list[Callable[[], None]]:
-        names = [self.name, *(o.name for o in others)]  # type: ignore[attr-defined]
-        self._log.append(f"begin together {' '.join(names)}")
-        return [lambda n=n: self._log.append(f"end {n}") for n in names]  # type: ignore[misc]
-
-
-def test_an_agents_subscriptions_begin_together_only_when_nothing_lies_between() -> None:
-    log: list[str] = []
-    bus = InProcessBus(VirtualClock())
-    bus.subscribe("t", _Begun("x1", log), subscriber="x")
-    bus.subscribe("t", _Begun("x2", log), subscriber="x")
-    bus.subscribe("t", _Begun("y1", log), subscriber="y")
-    bus.subscribe("t", lambda e: log.append("call z"), subscriber="z")
-    bus.subscribe("t", _Begun("y2", log), subscriber="y")
-    bus.publish("t", ScheduleRelease("r", 0.0), sender="test")
-    bus.dispatch()
-    # x's two are consecutive: begun as one; y's are not (z's lies between): run in order.
-    assert log == [
-        "begin together x1 x2",
-        "end x1",
-        "end x2",
-        "call y1",
-        "call z",
-        "call y2",
-    ]
