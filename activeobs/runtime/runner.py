@@ -13,9 +13,10 @@ says it waits for and the last thing it published, instead of idling to the time
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from operator import methodcaller
 from typing import Protocol
 
 from activeobs.core.clock import VirtualClock, WallClock
@@ -217,26 +218,18 @@ class Runtime:
         """Start (or stop) every agent in order. As with `_all`, agents in other processes are
         begun first and completed in order: what they publish and subscribe is only recorded,
         so the bus ends up as if they had started one after the other."""
-        if not self._concurrent[hook]:
-            for agent in self._agents:
+        call, begin = methodcaller(hook), methodcaller(f"begin_{hook}")
+        started: list[Callable[[], None] | None] = [None] * len(self._agents)
+        if self._concurrent[hook]:
+            for i, agent in enumerate(self._agents):
                 with _naming(agent, hook):
-                    if hook == "start":
-                        agent.start()
-                    else:
-                        agent.stop()
-            return
-        started = []
-        for agent in self._agents:
-            with _naming(agent, hook):
-                started.append(agent.begin_start() if hook == "start" else agent.begin_stop())
+                    started[i] = begin(agent)
         for agent, done in zip(self._agents, started, strict=True):
             with _naming(agent, hook):
                 if done is not None:
                     done()
-                elif hook == "start":
-                    agent.start()
                 else:
-                    agent.stop()
+                    call(agent)
 
     def _all(self, hook: str, now_s: float) -> None:
         """Tick (or idle) every agent in order. Agents in other processes are started first
