@@ -24,6 +24,11 @@ class BusKind(StrEnum):
     INPROCESS = "inprocess"
 
 
+class CallPath(StrEnum):
+    SOCKET = "socket"
+    ZENOH = "zenoh"
+
+
 def launch(
     scenario: ScenarioArg,
     bus: Annotated[BusKind, typer.Option(help="Where the agents run.")] = BusKind.ZENOH,
@@ -52,6 +57,13 @@ def launch(
             "authentication with a password made for this run, in the work directory."
         ),
     ] = None,
+    calls: Annotated[
+        CallPath,
+        typer.Option(
+            help="How the runtime calls the agent processes it starts: on a Unix socket in "
+            "the work directory (faster), or as Zenoh queries, as it calls --external agents."
+        ),
+    ] = CallPath.SOCKET,
 ) -> None:
     """Run the simulator and each agent in its own process, connected over Zenoh."""
     from activeobs.experiments.run import run_scenario
@@ -64,9 +76,14 @@ def launch(
             raise ActiveObsError(f"--workdir {workdir}: not a folder")
         loaded = open_scenario(scenario)
         if bus is BusKind.INPROCESS:
-            if others or endpoint is not None or transport_config is not None:
+            if (
+                others
+                or endpoint is not None
+                or transport_config is not None
+                or calls is not CallPath.SOCKET
+            ):
                 raise ActiveObsError(
-                    "--external, --endpoint and --transport-config need --bus zenoh"
+                    "--external, --endpoint, --transport-config and --calls need --bus zenoh"
                 )
             artifacts = run_scenario(loaded, scheme, seed=seed)
             restarts: list[str] = []
@@ -97,6 +114,7 @@ def launch(
                     external=others,
                     transport_file=transport_config,
                     on_up=_say_up,
+                    calls=calls.value,
                 )
             except KeyboardInterrupt:
                 typer.echo(f"interrupted: every agent process stopped; logs in {folder}/logs")
@@ -112,7 +130,8 @@ def launch(
         write_bytes_atomic(trace, artifacts.trace)
     m = artifacts.metrics
     typer.echo(
-        f"{m.scheme} over {bus}: {'success' if m.success else 'FAILED'}, {m.deliveries}/"
+        f"{m.scheme} over {bus}{'' if bus is BusKind.INPROCESS else f' (calls: {calls})'}: "
+        f"{'success' if m.success else 'FAILED'}, {m.deliveries}/"
         f"{m.deliveries_planned} delivered, path {m.path_length_m:.1f} m, time "
         f"{m.total_time_s:.1f} s, {m.messages} messages"
         + (f", restarted: {', '.join(restarts)}" if restarts else "")

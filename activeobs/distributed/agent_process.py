@@ -1,6 +1,10 @@
-"""One agent in its own process, served over Zenoh to the runtime that owns the clock.
+"""One agent in its own process, served to the runtime that owns the clock.
 
     python -m activeobs.distributed.agent_process --spec SPEC.json --agent knowledge
+
+It announces itself over Zenoh and answers calls there; a process the launcher starts on its
+own host is also given `--call-socket`, the launcher's Unix socket, and answers its calls
+there instead (`activeobs.distributed.call_socket`).
 
 The spec (written by the launcher, or by hand for an agent on another host) says which scenario,
 scheme and seed, and how to reach the others. The process builds only its own agent, and
@@ -29,7 +33,7 @@ import msgspec
 from activeobs.core.errors import ActiveObsError
 from activeobs.distributed.spec import LaunchSpec, build_named_agent, transport_config
 from activeobs.runtime.durable import CallJournal, durable_host
-from activeobs.runtime.remote import AgentHost, ReplayError
+from activeobs.runtime.remote import AgentHost, HostService, ReplayError
 
 POLL_S = 0.05
 _INCARNATION = re.compile(r"[A-Za-z0-9_-]{1,64}")  # one zenoh key chunk
@@ -55,8 +59,13 @@ def make_host(spec: LaunchSpec, agent_name: str) -> AgentHost:
 
 
 def serve(
-    spec: LaunchSpec, agent_name: str, transport_file: str = "", incarnation: str = ""
+    spec: LaunchSpec,
+    agent_name: str,
+    transport_file: str = "",
+    incarnation: str = "",
+    call_socket: str = "",
 ) -> int:
+    from activeobs.distributed.call_socket import LinkServer
     from activeobs.transport.hosting import ZenohHostServer, open_session
 
     done = threading.Event()
@@ -72,10 +81,17 @@ def serve(
         f"{agent_name}: pid {os.getpid()}, incarnation {incarnation or '(none given)'}", flush=True
     )
     host = make_host(spec, agent_name)
+    service = HostService(host)
+    incarnation = incarnation or secrets.token_hex(4)
+    # Linked before the token says this incarnation is up: the launcher's first call finds it.
+    link = None
+    if call_socket:
+        try:
+            link = LinkServer(call_socket, service, incarnation=incarnation)
+        except OSError as exc:
+            raise ActiveObsError(f"--call-socket {call_socket}: {exc.strerror or exc}") from None
     session = open_session(transport_config(spec, listen=False, transport_file=transport_file))
-    server = ZenohHostServer(
-        session, spec.site, spec.robot, host, incarnation=incarnation or secrets.token_hex(4)
-    )
+    server = ZenohHostServer(session, spec.site, spec.robot, service, incarnation=incarnation)
     print(
         f"{agent_name}: up in {time.monotonic() - started:.2f} s ({time.process_time():.2f} s "
         "CPU since the process started)",
@@ -84,18 +100,24 @@ def serve(
     serving_cpu_s = time.process_time()
     try:
         while not done.is_set():
-            if server.stop_answered.is_set() or (spec.exit_with_parent and os.getppid() != parent):
+            if service.stop_answered.is_set() or (spec.exit_with_parent and os.getppid() != parent):
                 break
-            if server.failure:
-                print(f"{agent_name}: cannot go on: {server.failure}", file=sys.stderr)
+            if service.failure:
+                print(f"{agent_name}: cannot go on: {service.failure}", file=sys.stderr)
+                return 1
+            if link is not None and link.closed.is_set():
+                # The launcher dropped this incarnation (or is gone): a successor takes over.
+                print(f"{agent_name}: the launcher closed the call socket", file=sys.stderr)
                 return 1
             done.wait(POLL_S)
     finally:
+        if link is not None:
+            link.close()
         server.close()
         session.close()
         # For the benchmark: what serving the calls cost this process.
         print(
-            f"{agent_name}: handled {host.calls_handled} call(s) in {server.handling_s:.3f} s, "
+            f"{agent_name}: handled {host.calls_handled} call(s) in {service.handling_s:.3f} s, "
             f"with {time.process_time() - serving_cpu_s:.3f} s CPU in all",
             flush=True,
         )
@@ -110,6 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--incarnation", default="", help="a name for this start of the agent (default: random)"
     )
+    parser.add_argument(
+        "--call-socket", default="", help="the launcher's Unix socket for calls (on its host)"
+    )
     args = parser.parse_args(argv)
     if args.incarnation and not _INCARNATION.fullmatch(args.incarnation):
         print(
@@ -123,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.spec}: not a launch spec: {exc}", file=sys.stderr)
         return 2
     try:
-        return serve(spec, args.agent, args.transport_config, args.incarnation)
+        return serve(spec, args.agent, args.transport_config, args.incarnation, args.call_socket)
     except (ActiveObsError, ReplayError) as exc:
         print(f"{args.agent}: {exc}", file=sys.stderr)
         return 2

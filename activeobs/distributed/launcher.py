@@ -3,6 +3,10 @@
 The runtime keeps the clock and sequences every message (see `activeobs.runtime.remote`), so
 the run is the in-process run of the same seed, message for message.
 
+Calls. The launcher's own processes get their calls over a Unix socket in the work directory
+(`activeobs.distributed.call_socket`); agents started elsewhere, or all with `calls="zenoh"`,
+as Zenoh queries. Either way the same requests, replies, journals and supervision.
+
 Supervision. Each start of an agent's process is an incarnation with a name of its own, in its
 liveliness token and in every reply (`activeobs.transport.hosting`). A call whose host does not
 answer acceptably (the process died, the call timed out, or the reply was malformed) is a host
@@ -40,11 +44,13 @@ from activeobs.runtime.remote import HostReply, HostRequest, encode_request, sta
 if TYPE_CHECKING:
     import zenoh
 
+    from activeobs.distributed.call_socket import CallListener, SocketCall
     from activeobs.experiments.run import RunArtifacts
     from activeobs.runtime.agent import Agent
     from activeobs.scenario.schema import Scenario
     from activeobs.transport.hosting import HostWatch, PendingCall
 
+CALL_PATHS = ("socket", "zenoh")  # how the runtime reaches the agent processes it starts
 MAX_ATTEMPTS = 4  # tries of one call (the first and three repeats after host failures)
 MAX_STARTS = 3  # starts of one incarnation that die before they are up
 START_TIMEOUT_S = 60.0  # from a process's start to its token
@@ -155,9 +161,11 @@ class Launch:
     startup_s: float = 0.0  # wall time from the launch's start to every agent up
     run_s: float = 0.0  # wall time of the run itself, once every agent was reachable
     calls: int = 0  # lockstep calls made
+    socket_calls: int = 0  # of them, on the call socket (the others: Zenoh queries)
     deferred: int = 0  # deliveries held back and sent with a later call
     resent: int = 0  # queries sent again because they found no route to a live host yet
     watch: HostWatch | None = None
+    listener: CallListener | None = None  # the call socket of our own processes (None: zenoh)
 
     def kill(self, agent: str) -> None:
         """SIGKILL an agent's process (for fault-injection tests)."""
@@ -203,16 +211,24 @@ class Launch:
         watch, proc = self._watch(), self.processes[name]
         for start in range(1, MAX_STARTS + 1):
             try:
-                if watch.wait(
+                if not watch.wait(
                     lambda: proc.incarnation in watch.alive(name),
                     timeout_s=timeout_s,
                     abort=proc.exit_reason,
                 ):
-                    return
-                raise ActiveObsError(
-                    f"agent {name!r} not up {timeout_s:.0f} s after its start; its log "
-                    f"({proc.log_path}) ends:\n{proc.log_tail()}"
-                )
+                    raise ActiveObsError(
+                        f"agent {name!r} not up {timeout_s:.0f} s after its start; its log "
+                        f"({proc.log_path}) ends:\n{proc.log_tail()}"
+                    )
+                if self.listener is not None and not self.listener.wait(
+                    name, proc.incarnation, timeout_s=timeout_s, abort=proc.exit_reason
+                ):
+                    raise ActiveObsError(
+                        f"agent {name!r} announced itself but did not connect to the call "
+                        f"socket {self.listener.path}; its log ({proc.log_path}) ends:\n"
+                        f"{proc.log_tail()}"
+                    )
+                return
             except HostFailedError as died:
                 if start == MAX_STARTS:
                     raise ActiveObsError(
@@ -241,6 +257,8 @@ class Launch:
             return
         began = time.monotonic()
         proc.kill()
+        if self.listener is not None:
+            self.listener.drop(name, proc.incarnation)
         self.restarts.append(name)
         self.restart_reasons.append(f"{name}: {reason}")
         self.spawn(name)
@@ -284,13 +302,17 @@ class SupervisedChannel:
         self._launch = launch
         self._name = name
         self._key = host_key(launch.spec.site, launch.spec.robot, name)
-        # Declared once: the key, target and routes are not set up again on every call.
-        self._querier = host_querier(session, self._key, timeout_s)
         self._timeout_s = timeout_s
         self._proc = launch.processes[name]
+        self._listener = None if self._proc.external else launch.listener
+        # Declared once: the key, target and routes are not set up again on every call.
+        self._querier = (
+            host_querier(session, self._key, timeout_s) if self._listener is None else None
+        )
 
     def close(self) -> None:
-        self._querier.undeclare()
+        if self._querier is not None:
+            self._querier.undeclare()
 
     def begin(self, request: HostRequest) -> Callable[[], HostReply]:
         from activeobs.transport.hosting import HostFailedError
@@ -298,6 +320,7 @@ class SupervisedChannel:
         launch, name, faults = self._launch, self._name, self._launch.faults
         data = encode_request(request)
         launch.calls += 1
+        launch.socket_calls += self._listener is not None
         launch.deferred += len(request.deferred)
         if faults.before_call is not None:
             faults.before_call(launch, name, request.call_id)
@@ -333,9 +356,15 @@ class SupervisedChannel:
 
         return finish
 
-    def _send(self, data: bytes) -> PendingCall:
+    def _send(self, data: bytes) -> PendingCall | SocketCall:
+        from activeobs.distributed.call_socket import SocketCall
         from activeobs.transport.hosting import PendingCall
 
+        if self._listener is not None:
+            incarnation = self._proc.incarnation
+            link = self._listener.link(self._name, incarnation)
+            return SocketCall(link, incarnation, data, self._timeout_s)
+        assert self._querier is not None
         return PendingCall(self._querier, self._key, data, self._timeout_s)
 
     def _accept(self, incarnation: str) -> str:
@@ -457,6 +486,7 @@ def launch_run(
     wait_external_s: float = 300.0,
     transport_file: Path | None = None,
     on_up: Callable[[Launch], None] | None = None,
+    calls: str = "socket",
 ) -> tuple[RunArtifacts, Launch]:
     """Run `scheme` with each agent in its own process.
 
@@ -464,11 +494,16 @@ def launch_run(
     in `external` are not started here: someone runs `activeobs agent --spec SPEC --agent NAME`
     for them, on this host or another that reaches `endpoint`; the launcher waits for them.
     Without `transport_file`, authentication is on with a password made for this run.
-    `on_up(launch)` is called once every agent is up, before the run starts."""
+    `on_up(launch)` is called once every agent is up, before the run starts. `calls`: how the
+    runtime reaches the processes it starts, "socket" (a Unix socket in `workdir`) or "zenoh"
+    (queries, as it reaches the external agents)."""
+    from activeobs.distributed.call_socket import SOCKET_NAME, CallListener
     from activeobs.experiments.run import run_scenario
     from activeobs.runtime.remote import RemoteAgent
     from activeobs.transport.hosting import HostWatch, open_session
 
+    if calls not in CALL_PATHS:
+        raise LaunchOptionError(f"calls={calls!r}: expected one of {', '.join(CALL_PATHS)}")
     listen_on = check_options(
         scenario, scheme, endpoint=endpoint, external=external, transport_file=transport_file
     )
@@ -501,12 +536,21 @@ def launch_run(
         launch = Launch(spec, workdir, faults or FaultHooks(), wait_external_s)
         session = open_session(transport_config(spec, listen=True))
         launch.watch = HostWatch(session, spec.site, spec.robot)
+        if calls == "socket" and len(external) < len(hosted_agent_names(spec)):
+            try:
+                launch.listener = CallListener.in_folder(workdir)
+            except OSError as exc:
+                raise ActiveObsError(
+                    f"call socket {workdir / SOCKET_NAME}: {exc.strerror or exc}"
+                ) from None
         for name in hosted_agent_names(spec):
             argv = ["--spec", str(spec_path), "--agent", name]
             log = workdir / "logs" / f"{name}.log"
             if name in external:
                 proc = AgentProcess(name, argv, log, external=True)
             else:
+                if launch.listener is not None:
+                    argv += ["--call-socket", str(launch.listener.path)]
                 proc = AgentProcess(name, argv, log, forks=forks)
             launch.processes[name] = proc
         # Started before this process builds its own copy of the run: they overlap.
@@ -546,6 +590,8 @@ def launch_run(
             launch.shutdown(grace_s=STOP_GRACE_S if clean else 0.0)
             if launch.watch is not None:
                 launch.watch.close()
+            if launch.listener is not None:
+                launch.listener.close()
         for channel in channels:
             channel.close()
         forks.close()

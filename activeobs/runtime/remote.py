@@ -33,6 +33,8 @@ can replay them and carry on.
 
 from __future__ import annotations
 
+import threading
+import time
 from collections.abc import Callable
 from typing import Protocol
 
@@ -46,6 +48,7 @@ from activeobs.runtime.messages import (
     SCHEMA_VERSION,
     BridgedResult,
     Envelope,
+    MessageError,
     Payload,
     SkillStateUpdate,
     decode_versioned,
@@ -369,6 +372,48 @@ class ReplayError(RuntimeError):
     """A successor host could not rebuild its predecessor's state from the journal."""
 
 
+class HostService:
+    """An AgentHost served to whatever carries the calls (a Zenoh queryable, a socket), one
+    call at a time.
+
+    A call the host cannot handle (its journal cannot be written) sets `failure` and gets no
+    reply: the process must exit, since the agent may have moved past what the journal says;
+    its successor replays the journal. A call it cannot read (another version, garbage) is
+    answered with an error reply, and the host goes on serving."""
+
+    def __init__(self, host: AgentHost) -> None:
+        self.host = host
+        self._lock = threading.Lock()
+        self.failure = ""
+        # Set once the reply to `stop` has left (`sent`): closing the process's links before
+        # would lose it (the host's own `stopped` is set while the call is handled).
+        self.stop_answered = threading.Event()
+        self.handling_s = 0.0  # wall time spent handling calls, for the benchmark
+
+    def answer(self, data: bytes) -> bytes | None:
+        """The reply to one call; None when the host failed (`failure` says why)."""
+        with self._lock:
+            if self.failure:
+                return None
+            began = time.perf_counter()
+            try:
+                return self.host.handle_bytes(data)
+            except MessageError as exc:
+                return encode_reply(
+                    HostReply(-1, self.host.agent.name, error=f"rejected by the host: {exc}")
+                )
+            except Exception as exc:
+                self.failure = f"{type(exc).__name__}: {exc}"
+                return None
+            finally:
+                self.handling_s += time.perf_counter() - began
+
+    def sent(self) -> None:
+        """A reply has left."""
+        if self.host.stopped:
+            self.stop_answered.set()
+
+
 # --- the runtime side -------------------------------------------------------------------------
 
 
@@ -638,6 +683,7 @@ __all__ = [
     "HostChannel",
     "HostReply",
     "HostRequest",
+    "HostService",
     "LocalChannel",
     "RemoteAgent",
     "RemoteAgentError",

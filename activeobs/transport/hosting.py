@@ -28,9 +28,9 @@ from activeobs.runtime.remote import (
     AgentHost,
     HostReply,
     HostRequest,
+    HostService,
     check_reply,
     decode_reply,
-    encode_reply,
 )
 from activeobs.transport.config import TransportConfig
 
@@ -62,53 +62,42 @@ class HostFailedError(Exception):
 
 
 class ZenohHostServer:
-    """Serves one AgentHost on its key, and announces this incarnation's liveliness.
-
-    If the host cannot handle a call (its journal cannot be written), it answers with a zenoh
-    error and sets `failure`: the process must exit, since the agent may have moved past what
-    the journal says; its successor replays the journal."""
+    """Serves one agent's host on its key (a queryable), and announces this incarnation's
+    liveliness. A call the host fails (see `HostService`) is answered with a zenoh error."""
 
     def __init__(
-        self, session: zenoh.Session, site: str, robot: str, host: AgentHost, *, incarnation: str
+        self,
+        session: zenoh.Session,
+        site: str,
+        robot: str,
+        host: AgentHost | HostService,
+        *,
+        incarnation: str,
     ) -> None:
-        self._host = host
-        self._lock = threading.Lock()
+        self.service = host if isinstance(host, HostService) else HostService(host)
         self._attachment = incarnation.encode()
-        self.failure = ""
-        # Set once the reply to `stop` has left: closing the session before would lose it
-        # (the host's own `stopped` is set while the call is handled, before the reply).
-        self.stop_answered = threading.Event()
-        self.handling_s = 0.0  # wall time spent handling calls, for the benchmark
-        name = host.agent.name
+        name = self.service.host.agent.name
         self._queryable = session.declare_queryable(
             host_key(site, robot, name), self._answer, complete=True
         )
         self._token = session.liveliness().declare_token(token_key(site, robot, name, incarnation))
 
+    @property
+    def failure(self) -> str:
+        return self.service.failure
+
+    @property
+    def stop_answered(self) -> threading.Event:
+        return self.service.stop_answered
+
     def _answer(self, query: zenoh.Query) -> None:
         payload = query.payload
-        data = b"" if payload is None else payload.to_bytes()
-        with self._lock:
-            if self.failure:
-                query.reply_err(f"host failed: {self.failure}")
-                return
-            began = time.perf_counter()
-            try:
-                reply = self._host.handle_bytes(data)
-            except MessageError as exc:
-                # Not a call we can read (another version, garbage): say so, keep serving.
-                reply = encode_reply(
-                    HostReply(-1, self._host.agent.name, error=f"rejected by the host: {exc}")
-                )
-            except Exception as exc:
-                self.failure = f"{type(exc).__name__}: {exc}"
-                query.reply_err(f"host failed: {self.failure}")
-                return
-            finally:
-                self.handling_s += time.perf_counter() - began
+        reply = self.service.answer(b"" if payload is None else payload.to_bytes())
+        if reply is None:
+            query.reply_err(f"host failed: {self.service.failure}")
+            return
         query.reply(query.key_expr, reply, attachment=self._attachment)
-        if self._host.stopped:
-            self.stop_answered.set()
+        self.service.sent()
 
     def close(self) -> None:
         self._token.undeclare()

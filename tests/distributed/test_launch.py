@@ -52,7 +52,8 @@ def test_the_distributed_run_is_the_in_process_run_and_rogue_peers_cannot_fail_i
 ) -> None:
     """Two local processes answer every host query with garbage (and claim to be the knowledge
     agent's host): one without credentials, which authentication (on by default) keeps out;
-    one with the run's credentials, whose replies are rejected while the hosts' are used."""
+    one with the run's credentials, whose replies are rejected while the hosts' are used.
+    (Every call as a Zenoh query, as to agents on other hosts.)"""
     workdir = tmp_path / "run"
     rogues: list[subprocess.Popen[bytes]] = []
     starters = [
@@ -88,7 +89,9 @@ def test_the_distributed_run_is_the_in_process_run_and_rogue_peers_cannot_fail_i
         assert insider
 
     try:
-        run, launch = launch_run(library_scenario, "active", workdir=workdir, on_up=rogues_up)
+        run, launch = launch_run(
+            library_scenario, "active", workdir=workdir, on_up=rogues_up, calls="zenoh"
+        )
     finally:
         for starter in starters:
             starter.join()
@@ -98,6 +101,7 @@ def test_the_distributed_run_is_the_in_process_run_and_rogue_peers_cannot_fail_i
     assert launch.restarts == [], launch.restart_reasons
     assert all(p.starts == 1 for p in launch.processes.values())
     assert launch.deferred > 0 and launch.calls < 2 * launch.deferred  # feedback rode along
+    assert launch.socket_calls == 0  # every call a query
     # The insider was in the run: its garbage reached us and was rejected, call after call.
     assert int((tmp_path / "insider").read_text()) > 0
     assert launch.rejected and all("'insider'" in r for r in launch.rejected)
@@ -151,6 +155,13 @@ def test_every_kind_of_agent_killed_mid_run_comes_back_and_the_run_is_the_same(
     reasons = "\n".join(launch.restart_reasons)
     assert "killed by SIGKILL" in reasons and "does not decode" in reasons
     assert launch.processes["knowledge"].starts == 3  # the first, the killed successor, and one
+    # Every call on the call socket (the default), the garbled reply rejected there.
+    assert launch.socket_calls == launch.calls > 0
+    assert (
+        [r for r in launch.rejected if "does not decode" in r]
+        == [r for r in launch.rejected if "task_exec.goto_table" in r]
+        != []
+    )
 
 
 def test_an_agent_started_by_hand_joins_and_a_wrong_password_stays_out(
@@ -209,6 +220,8 @@ def test_an_agent_started_by_hand_joins_and_a_wrong_password_stays_out(
     assert run.metrics.success
     assert run.trace == in_process_trace
     assert launch.processes["observation_decision"].starts == 0
+    # The launcher's own processes on the call socket, the external agent's calls as queries.
+    assert 0 < launch.socket_calls < launch.calls
     assert launch.watch is not None
     seen = launch.watch.seen["observation_decision"]
     assert len(seen) == 1 and seen != ["intruder"]

@@ -26,6 +26,7 @@ from activeobs.cli.main import app
         (["--scheme", "oracle"], "--scheme oracle: it reads ground truth"),
         (["--scheme", "nosuchscheme"], "nosuchscheme"),
         (["--bus", "inprocess", "--external", "knowledge"], "need --bus zenoh"),
+        (["--bus", "inprocess", "--calls", "zenoh"], "--calls need --bus zenoh"),
         (["--trace", "/nonexistent-folder/trace.jsonl"], "there is no folder /nonexistent-folder"),
     ],
 )
