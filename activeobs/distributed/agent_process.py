@@ -2,9 +2,9 @@
 
     python -m activeobs.distributed.agent_process --spec SPEC.json --agent knowledge
 
-It announces itself over Zenoh and answers calls there; a process the launcher starts on its
-own host is also given `--call-socket`, the launcher's Unix socket, and answers its calls
-there instead (`activeobs.distributed.call_socket`).
+It announces itself over Zenoh (a liveliness token) and answers calls there as queries; a
+process the launcher starts on its own host is given `--call-socket`, the launcher's Unix
+socket, and answers its calls there instead (`activeobs.distributed.call_socket`).
 
 The spec (written by the launcher, or by hand for an agent on another host) says which scenario,
 scheme and seed, and how to reach the others. The process builds only its own agent, and
@@ -91,7 +91,9 @@ def serve(
         except OSError as exc:
             raise ActiveObsError(f"--call-socket {call_socket}: {exc.strerror or exc}") from None
     session = open_session(transport_config(spec, listen=False, transport_file=transport_file))
-    server = ZenohHostServer(session, spec.site, spec.robot, service, incarnation=incarnation)
+    server = ZenohHostServer(
+        session, spec.site, spec.robot, service, incarnation=incarnation, queries=link is None
+    )
     print(
         f"{agent_name}: up in {time.monotonic() - started:.2f} s ({time.process_time():.2f} s "
         "CPU since the process started)",

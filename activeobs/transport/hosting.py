@@ -63,7 +63,8 @@ class HostFailedError(Exception):
 
 class ZenohHostServer:
     """Serves one agent's host on its key (a queryable), and announces this incarnation's
-    liveliness. A call the host fails (see `HostService`) is answered with a zenoh error."""
+    liveliness. A call the host fails (see `HostService`) is answered with a zenoh error.
+    With `queries=False` it only announces (the calls come another way, a call socket)."""
 
     def __init__(
         self,
@@ -73,12 +74,15 @@ class ZenohHostServer:
         host: AgentHost | HostService,
         *,
         incarnation: str,
+        queries: bool = True,
     ) -> None:
         self.service = host if isinstance(host, HostService) else HostService(host)
         self._attachment = incarnation.encode()
         name = self.service.host.agent.name
-        self._queryable = session.declare_queryable(
-            host_key(site, robot, name), self._answer, complete=True
+        self._queryable = (
+            session.declare_queryable(host_key(site, robot, name), self._answer, complete=True)
+            if queries
+            else None
         )
         self._token = session.liveliness().declare_token(token_key(site, robot, name, incarnation))
 
@@ -101,7 +105,8 @@ class ZenohHostServer:
 
     def close(self) -> None:
         self._token.undeclare()
-        self._queryable.undeclare()
+        if self._queryable is not None:
+            self._queryable.undeclare()
 
 
 class PendingCall:
