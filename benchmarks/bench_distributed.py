@@ -70,12 +70,16 @@ def main(repeats: int) -> None:
     assert art is not None
     lo = statistics.median(local)
     print(f"default active run, {art.metrics.messages} messages, median of {repeats}:")
-    print(f"  in-process (cold caches)                {lo:6.3f} s")
-    for calls, label in (("socket", "calls on a Unix socket"), ("zenoh", "calls as Zenoh queries")):
-        seconds = statistics.median(remote[calls])
-        print(f"  10 processes, {label}  {seconds:6.3f} s  ({seconds / lo:.2f}x)")
-    print(f"  start-up of the processes               {statistics.median(startup):6.3f} s")
-    print(f"  lockstep calls      {calls_made} ({deferred} deliveries held back)")
+    rows = [("in-process (cold caches)", lo)]
+    rows += [
+        (f"10 processes, calls {how}", statistics.median(remote[calls]))
+        for calls, how in (("socket", "on a Unix socket"), ("zenoh", "as Zenoh queries"))
+    ]
+    for label, seconds in rows:
+        ratio = "" if seconds is lo else f"  ({seconds / lo:.2f}x)"
+        print(f"  {label:40s} {seconds:6.3f} s{ratio}")
+    print(f"  {'start-up of the processes':40s} {statistics.median(startup):6.3f} s")
+    print(f"  lockstep calls: {calls_made} ({deferred} deliveries held back)")
     print("  traces identical: yes")
     print("  each agent process, from its start to its host reachable (median):")
     for agent in sorted(up):

@@ -137,11 +137,12 @@ class CallListener:
                 if self._closed:
                     conn.close()
                     return
-                old = self._links.pop((agent, incarnation), None)
-                if old is not None:
-                    old.close()
-                self._links[(agent, incarnation)] = conn
-                self._changed.notify_all()
+                taken = (agent, incarnation) in self._links
+                if not taken:
+                    self._links[(agent, incarnation)] = conn
+                    self._changed.notify_all()
+            if taken:  # an incarnation connects once: the first link stays
+                self._refuse(conn, f"a second link for {agent} incarnation {incarnation}")
 
     def _refuse(self, conn: socket.socket, why: str) -> None:
         with self._changed:

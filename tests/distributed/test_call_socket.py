@@ -161,13 +161,25 @@ def test_a_call_to_an_incarnation_without_a_link_fails_at_once(listener: CallLis
         _call(listener, "3-c", HostRequest(1, "start", 0.0), gone=lambda: "gone")
 
 
-def test_a_connection_without_a_hello_is_refused(listener: CallListener) -> None:
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
-        conn.connect(str(listener.path))
-        send_frame(conn, b"no newline here")
-        conn.settimeout(TIMEOUT_S)
-        assert conn.recv(1) == b""  # closed by the listener
-    assert listener.refused and "not a hello" in listener.refused[0]
+def test_a_connection_without_a_hello_or_for_a_linked_incarnation_is_refused(
+    listener: CallListener,
+) -> None:
+    first = LinkServer(
+        str(listener.path), HostService(AgentHost(Agent("probe"))), incarnation="1-a"
+    )
+    assert listener.wait("probe", "1-a", timeout_s=TIMEOUT_S, abort=_alive)
+    for hello in (b"no newline here", b"probe\n1-a"):
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
+            conn.connect(str(listener.path))
+            send_frame(conn, hello)
+            conn.settimeout(TIMEOUT_S)
+            assert conn.recv(1) == b""  # closed by the listener
+    assert len(listener.refused) == 2
+    assert "not a hello" in listener.refused[0]
+    assert "a second link for probe incarnation 1-a" in listener.refused[1]
+    # The first link is still the incarnation's.
+    assert _call(listener, "1-a", HostRequest(1, "start", 0.0)).error == ""
+    first.close()
 
 
 def test_waiting_for_a_link_stops_when_the_process_is_gone(listener: CallListener) -> None:

@@ -1,4 +1,5 @@
-"""Agents as separate processes over Zenoh (loopback): the same run, whatever happens to them.
+"""Agents as separate processes (loopback): the same run, whatever happens to them, with
+calls on the call socket or as Zenoh queries.
 
 Each launch costs a few seconds (ten processes), so each test puts several failures in one.
 """
