@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from activeobs.agents.map_services import MapServices
 from activeobs.domain.behaviors import TaskStep
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent
+from activeobs.runtime.agent import Agent, TravelWatch
 from activeobs.runtime.messages import (
     Envelope,
     SchedulePreempt,
@@ -325,6 +325,21 @@ class SchedulerAgent(Agent):
         # The deadline watch runs only while an observation holds a suspended behavior.
         # What on_tick checks, but the robot's pose: held-back robot news must leave it alone.
         return None if self._watched() is not None else math.inf
+
+    def tick_watch(self) -> TravelWatch | None:
+        # on_tick's test, with the robot's pose left to whoever holds it: no preempt is due
+        # while now + the way back + half the margin stays before the deadline.
+        watched = self._watched()
+        if watched is None:
+            return None
+        current = watched[1]
+        assert current.started_at_s is not None and current.step.max_duration_s is not None
+        assert current.step.target_place is not None
+        deadline_s = current.started_at_s + current.step.max_duration_s
+        return TravelWatch(
+            self._estimator.access_pose(current.step.target_place),
+            deadline_s - self._margin_s / 2.0,
+        )
 
     def _watched(self) -> tuple[_Grant, _Running] | None:
         """The confirmed grant and the suspended step whose deadline the watch keeps, if any

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
     from activeobs.runtime.agent import Agent
     from activeobs.scenario.schema import Scenario
     from activeobs.transport.hosting import HostWatch, PendingCall
+    from activeobs.world.pose import Pose2D
 
 CALL_PATHS = ("socket", "zenoh")  # how the runtime reaches the agent processes it starts
 MAX_ATTEMPTS = 4  # tries of one call (the first and three repeats after host failures)
@@ -498,7 +499,7 @@ def launch_run(
     runtime reaches the processes it starts, "socket" (a Unix socket in `workdir`) or "zenoh"
     (queries, as it reaches the external agents)."""
     from activeobs.distributed.call_socket import SOCKET_NAME, CallListener
-    from activeobs.experiments.run import run_scenario
+    from activeobs.experiments.run import RunContext, run_scenario
     from activeobs.runtime.remote import RemoteAgent
     from activeobs.transport.hosting import HostWatch, open_session
 
@@ -558,6 +559,11 @@ def launch_run(
             if not proc.external:
                 launch.spawn(name)
         up_at: list[float] = []
+        # The simulator's, and the map services on its path planner: what a travel watch reads.
+        context = RunContext.for_scenario(scenario)
+
+        def travel(start: Pose2D, goal: Pose2D) -> float:
+            return context.services.travel_s(start, goal)
 
         def stand_in(name: str) -> Agent | None:
             if name not in launch.processes:
@@ -565,7 +571,7 @@ def launch_run(
             assert session is not None
             channel = SupervisedChannel(launch, session, name, timeout_s=call_timeout_s)
             channels.append(channel)
-            return RemoteAgent(name, channel, hold_back=state_only)
+            return RemoteAgent(name, channel, hold_back=state_only, travel=travel)
 
         def host(agents: list[Agent]) -> list[Agent]:
             out = [a if isinstance(a, RemoteAgent) else stand_in(a.name) or a for a in agents]
@@ -580,7 +586,9 @@ def launch_run(
                 on_up(launch)
             return out
 
-        artifacts = run_scenario(scenario, scheme, seed=spec.seed, host=host, remote=stand_in)
+        artifacts = run_scenario(
+            scenario, scheme, seed=spec.seed, context=context, host=host, remote=stand_in
+        )
         launch.run_s = time.monotonic() - up_at[0]
         clean = True
         return artifacts, launch

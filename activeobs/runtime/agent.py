@@ -19,6 +19,7 @@ import msgspec
 from activeobs.core.clock import Clock
 from activeobs.runtime.bus import Bus
 from activeobs.runtime.messages import Decision, Envelope, Payload
+from activeobs.world.pose import Pose2D
 
 P = TypeVar("P")
 
@@ -38,6 +39,16 @@ class Ignore(msgspec.Struct, frozen=True, array_like=True):
         if value is None:
             return False  # not the payload the rule is about: the handler decides
         return (str(value) in self.values) != self.keep
+
+
+class TravelWatch(msgspec.Struct, frozen=True, array_like=True):
+    """`on_tick` does nothing while now + the robot's travel time to `goal` < `due_s`: a
+    deadline that depends on where the robot is. The robot's pose is the agent's last known
+    one, from what it received last of robot/pose, robot/feedback and robot/result (as
+    `PoseWatch` keeps it); travel times are the map's (`MapServices.travel_s`)."""
+
+    goal: Pose2D
+    due_s: float
 
 
 class Agent:
@@ -68,6 +79,11 @@ class Agent:
     def next_tick_s(self) -> float | None:
         """Before this time `on_tick` does nothing (None: it may act at any tick). Must never
         be late; the default says nothing."""
+        return None
+
+    def tick_watch(self) -> TravelWatch | None:
+        """Read with `next_tick_s`: besides it, no tick is needed while the watch holds (see
+        `TravelWatch`). Only state that messages change; the default watches nothing."""
         return None
 
     def wake_at_s(self) -> float | None:

@@ -42,7 +42,7 @@ import msgspec
 
 from activeobs.core.clock import VirtualClock
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent, Ignore
+from activeobs.runtime.agent import Agent, Ignore, TravelWatch
 from activeobs.runtime.bus import Handler, InProcessBus, topic_matches
 from activeobs.runtime.messages import (
     SCHEMA_VERSION,
@@ -53,11 +53,17 @@ from activeobs.runtime.messages import (
     SkillStateUpdate,
     decode_versioned,
 )
+from activeobs.runtime.skill_client import robot_pose_in
+from activeobs.world.pose import Pose2D
 
 # At most this many held-back deliveries per agent before they are sent on their own.
 MAX_DEFERRED = 256
+# A tick the agent's travel watch rules out is still sent once it is due within this much:
+# this process's map and the agent's may round a travel time differently.
+WATCH_MARGIN_S = 1.0
 
 HoldBack = Callable[[Envelope, str], bool]  # (delivery, receiving agent): hold it back?
+Travel = Callable[[Pose2D, Pose2D], float]  # the map's travel time from one pose to another
 
 
 def state_only(envelope: Envelope, agent: str) -> bool:
@@ -125,6 +131,7 @@ class HostReply(msgspec.Struct, frozen=True):
     waiting_for: str = ""  # the agent's own words, for the report on a stalled run
     wake_at_s: float | None = None
     quiet: tuple[int, ...] = ()  # subscriptions whose deliveries may wait for the next call
+    watch: TravelWatch | None = None  # no tick either while it holds
     schema_version: int = SCHEMA_VERSION
 
 
@@ -272,7 +279,7 @@ class AgentHost:
         tick_at_s, wants_idle = self.agent.next_tick_s(), self.agent.wants_idle()
         waiting_for, wake_at_s = self.agent.waiting_for(), self.agent.wake_at_s()
         idle_from_s = self.agent.next_idle_s() if wants_idle else None
-        quiet = self._quiet()
+        quiet, watch = self._quiet(), self.agent.tick_watch()
         if request.kind != "start":
             return HostReply(
                 request.call_id,
@@ -284,6 +291,7 @@ class AgentHost:
                 waiting_for=waiting_for,
                 wake_at_s=wake_at_s,
                 quiet=quiet,
+                watch=watch,
             )
         kind = type(self.agent)
         hooks = tuple(
@@ -311,6 +319,7 @@ class AgentHost:
             waiting_for=waiting_for,
             wake_at_s=wake_at_s,
             quiet=quiet,
+            watch=watch,
         )
 
     def _quiet(self) -> tuple[int, ...]:
@@ -321,7 +330,7 @@ class AgentHost:
 
     def _hints(
         self,
-    ) -> tuple[float | None, bool, float | None, float | None, frozenset[str]]:
+    ) -> tuple[float | None, bool, float | None, float | None, frozenset[str], TravelWatch | None]:
         agent = self.agent
         return (
             agent.next_tick_s(),
@@ -329,6 +338,7 @@ class AgentHost:
             agent.wake_at_s(),
             agent.next_idle_s(),
             agent.quiet_subscriptions(),
+            agent.tick_watch(),
         )
 
     def _apply_deferred(self, item: Deferred) -> None:
@@ -472,8 +482,10 @@ class _Forward:
             # back instead, so that the host fails the run if the handler does act on it.
             agent.deliveries_ignored += 1
             if agent.check_ignored:
+                agent._heard(envelope)
                 agent._defer(Deferred(self._index, agent.now_s(), envelope))
             return _nothing
+        agent._heard(envelope)
         if self._index in agent._quiet or (
             agent.hold_back is not None and agent.hold_back(envelope, agent.name)
         ):
@@ -493,7 +505,11 @@ class RemoteAgent(Agent):
     Deliveries for which `hold_back(envelope, name)` holds are held back and sent with the next
     call (see the module docstring); at most `max_deferred` wait at a time. Deliveries the agent
     declared it ignores (`Agent.ignored_deliveries`) are not sent at all; with `check_ignored`
-    they are held back instead, so that the host checks they change nothing it can see."""
+    they are held back instead, so that the host checks they change nothing it can see.
+
+    With `travel` (the map's travel times, as the agent's), a tick the agent's `TravelWatch`
+    rules out is not sent either, from the robot pose of the deliveries it got; it is sent once
+    it is due within WATCH_MARGIN_S."""
 
     def __init__(
         self,
@@ -503,6 +519,7 @@ class RemoteAgent(Agent):
         hold_back: HoldBack | None = None,
         max_deferred: int = MAX_DEFERRED,
         check_ignored: bool = False,
+        travel: Travel | None = None,
     ) -> None:
         super().__init__(name)
         self._channel = channel
@@ -518,6 +535,10 @@ class RemoteAgent(Agent):
         self._max_deferred = max_deferred
         self.hold_back = hold_back
         self.check_ignored = check_ignored
+        self.travel = travel
+        self.pose: Pose2D | None = None  # the robot's, as the agent last heard (with `travel`)
+        self._watch: TravelWatch | None = None
+        self.ticks_watched = 0  # ticks not sent because the travel watch ruled them out
         self.calls_made = 0
         self.deliveries_deferred = 0
         self.deliveries_ignored = 0
@@ -543,9 +564,17 @@ class RemoteAgent(Agent):
             self._waiting_for = reply.waiting_for
             self._wake_at_s = reply.wake_at_s
             self._quiet = frozenset(reply.quiet)
+            self._watch = reply.watch
             return reply
 
         return finish
+
+    def _heard(self, envelope: Envelope) -> None:
+        """A delivery reaches the agent (now or with its next call)."""
+        if self.travel is not None:
+            pose = robot_pose_in(envelope.payload)
+            if pose is not None:
+                self.pose = pose  # where the agent, too, now thinks the robot is
 
     def _defer(self, item: Deferred) -> None:
         self._deferred.append(item)
@@ -629,6 +658,9 @@ class RemoteAgent(Agent):
             and (wake is None or self.now_s() < wake)
         ):
             return _nothing
+        if hook == "on_tick" and self._watch_holds(wake):
+            self.ticks_watched += 1
+            return _nothing
         if hook == "on_idle" and (
             not self._wants_idle
             or (self._idle_from_s is not None and self.now_s() < self._idle_from_s)
@@ -636,6 +668,12 @@ class RemoteAgent(Agent):
             return _nothing
         waiter = self._begin(kind)
         return lambda: self._apply(waiter())
+
+    def _watch_holds(self, wake: float | None) -> bool:
+        watch, travel, pose, now = self._watch, self.travel, self.pose, self.now_s()
+        if watch is None or travel is None or pose is None or (wake is not None and now >= wake):
+            return False
+        return now + travel(pose, watch.goal) + WATCH_MARGIN_S < watch.due_s
 
     def waiting_for(self) -> str:
         self._sync()  # its words must reflect every delivery, held back or not
@@ -658,6 +696,7 @@ def hosted(
     *,
     hold_back: HoldBack | None = state_only,
     check_ignored: bool = False,
+    travel: Travel | None = None,
 ) -> list[Agent]:
     """Replace every agent but those kept local with a RemoteAgent on an in-process host."""
     return [
@@ -668,6 +707,7 @@ def hosted(
             LocalChannel(AgentHost(a)),
             hold_back=hold_back,
             check_ignored=check_ignored,
+            travel=travel,
         )
         for a in agents
     ]
@@ -675,6 +715,7 @@ def hosted(
 
 __all__ = [
     "MAX_DEFERRED",
+    "WATCH_MARGIN_S",
     "AgentHost",
     "CallJournal",
     "DeferralError",
@@ -688,6 +729,7 @@ __all__ = [
     "RemoteAgent",
     "RemoteAgentError",
     "ReplayError",
+    "Travel",
     "check_reply",
     "hosted",
     "state_only",

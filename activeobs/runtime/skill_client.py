@@ -65,6 +65,18 @@ class SkillClient:
             handler(msg)
 
 
+def robot_pose_in(payload: object) -> Pose2D | None:
+    """The robot's pose a message tells its receiver, as `PoseWatch` takes it (None: none):
+    what a runtime that hosts the agent elsewhere reads to evaluate its `TravelWatch`."""
+    if isinstance(payload, BridgedFeedback):
+        return payload.feedback.pose
+    if isinstance(payload, BridgedResult):
+        return payload.result.pose
+    if isinstance(payload, RobotPose):
+        return payload.pose
+    return None
+
+
 class PoseWatch:
     """The robot's last known pose, from the start announcement, feedback and results."""
 
@@ -82,10 +94,10 @@ class PoseWatch:
         self._agent.on_payload(topics.ROBOT_RESULT, BridgedResult, self._on_result)
 
     def _on_pose(self, msg: RobotPose) -> None:
-        self.pose = msg.pose
+        self.pose = robot_pose_in(msg)
 
     def _on_feedback(self, msg: BridgedFeedback) -> None:
-        self.pose = msg.feedback.pose
+        self.pose = robot_pose_in(msg)
 
     def _on_result(self, msg: BridgedResult) -> None:
-        self.pose = msg.result.pose
+        self.pose = robot_pose_in(msg)

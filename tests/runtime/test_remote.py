@@ -10,7 +10,7 @@ from activeobs.core.clock import VirtualClock
 from activeobs.experiments.run import RunContext, run_scenario
 from activeobs.robot.skills import SkillFeedback
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent, Ignore
+from activeobs.runtime.agent import Agent, Ignore, TravelWatch
 from activeobs.runtime.bus import InProcessBus
 from activeobs.runtime.messages import BehaviorEvent, Envelope, MessageError, ScheduleRelease
 from activeobs.runtime.remote import (
@@ -22,6 +22,7 @@ from activeobs.runtime.remote import (
     LocalChannel,
     RemoteAgent,
     RemoteAgentError,
+    Travel,
     decode_reply,
     decode_request,
     encode_request,
@@ -30,15 +31,23 @@ from activeobs.runtime.remote import (
 )
 from activeobs.runtime.skill_server import SkillServer
 from activeobs.scenario.schema import Scenario
+from activeobs.world.pose import Pose2D
 
 
 def _run_hosted(
-    scenario: Scenario, scheme: str, context: RunContext, hold_back: HoldBack | None
+    scenario: Scenario,
+    scheme: str,
+    context: RunContext,
+    hold_back: HoldBack | None,
+    *,
+    travel: Travel | None = None,
 ) -> tuple[bytes, list[RemoteAgent]]:
     remotes: list[RemoteAgent] = []
 
     def host(agents: list[Agent]) -> list[Agent]:
-        out = hosted(agents, lambda a: isinstance(a, SkillServer), hold_back=hold_back)
+        out = hosted(
+            agents, lambda a: isinstance(a, SkillServer), hold_back=hold_back, travel=travel
+        )
         remotes.extend(a for a in out if isinstance(a, RemoteAgent))
         return out
 
@@ -321,6 +330,92 @@ def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -
     local = run_scenario(scenario, "active", context=context).trace
     remote, _ = _run_hosted(scenario, "active", context, state_only)
     assert remote == local
+    # The scheduler's travel watch too, read on a map of its own (the launcher's case).
+    fresh = RunContext.for_scenario(scenario)
+    watched, remotes = _run_hosted(
+        scenario, "active", context, state_only, travel=fresh.services.travel_s
+    )
+    assert watched == local
+    if name == "warehouse":  # observations there suspend drives: the watch has work
+        assert sum(a.ticks_watched for a in remotes if a.name == "scheduler") > 100
+
+
+@pytest.mark.parametrize("scheme", ["active", "reactive", "accompanying"])
+def test_ticks_a_travel_watch_rules_out_are_not_sent_and_the_trace_is_the_same(
+    library_scenario: Scenario, scheme: str
+) -> None:
+    context = RunContext.for_scenario(library_scenario)
+    local = run_scenario(library_scenario, scheme, context=context).trace
+    plain, without = _run_hosted(library_scenario, scheme, context, state_only)
+    watched, remotes = _run_hosted(
+        library_scenario, scheme, context, state_only, travel=context.services.travel_s
+    )
+    assert plain == watched == local
+    skipped = sum(a.ticks_watched for a in remotes)
+    assert sum(a.calls_made for a in remotes) == sum(a.calls_made for a in without) - skipped
+    if scheme == "active":  # its observations suspend navigations; the others' do not
+        assert skipped > 0
+
+
+class _Watcher(Agent):
+    """Ticks count; a watch on (10, 0) due at 30 s; the pose from robot/feedback."""
+
+    def __init__(self, *, moving_watch: bool = False) -> None:
+        super().__init__("watcher")
+        self.ticks: list[float] = []
+        self._moving_watch = moving_watch
+        self._feedback = 0
+
+    def on_start(self) -> None:
+        self.subscribe("robot/feedback", self._on_feedback)
+
+    def _on_feedback(self, envelope: object) -> None:
+        self._feedback += 1
+
+    def on_tick(self, now_s: float) -> None:
+        self.ticks.append(now_s)
+
+    def tick_watch(self) -> TravelWatch | None:
+        due = 30.0 + (self._feedback if self._moving_watch else 0)
+        return TravelWatch(Pose2D(10.0, 0.0, 0.0), due)
+
+
+def _straight_line(start: Pose2D, goal: Pose2D) -> float:
+    return start.distance_to(goal)  # 1 m/s
+
+
+def test_a_tick_is_sent_only_once_the_travel_watch_is_due_within_its_margin() -> None:
+    agent = _Watcher()
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(
+        agent.name, LocalChannel(AgentHost(agent)), hold_back=state_only, travel=_straight_line
+    )
+    remote.attach(bus, clock)
+    remote.start()
+    remote.tick(0.0)  # no pose heard yet: the tick is sent
+    times = [step / 2 for step in range(1, 81)]
+    for t in times:
+        _publish_feedback(bus, clock, [t])  # the robot at x = t, held back
+        remote.tick(t)
+    # Due within the margin once t + |10 - t| + 1 >= 30: from t = 19.5 s.
+    assert agent.ticks == [0.0, *(t for t in times if t >= 19.5)]
+    assert remote.ticks_watched == sum(1 for t in times if t < 19.5) == 38
+    assert agent._feedback == 80  # every held-back delivery reached it, skipped ticks or not
+
+
+def test_a_held_back_delivery_that_changes_the_travel_watch_fails_the_run() -> None:
+    agent = _Watcher(moving_watch=True)
+    clock = VirtualClock()
+    bus = InProcessBus(clock)
+    remote = RemoteAgent(
+        agent.name, LocalChannel(AgentHost(agent)), hold_back=state_only, travel=_straight_line
+    )
+    remote.attach(bus, clock)
+    remote.start()
+    _publish_feedback(bus, clock, [1.0])  # held back; its handler moves the watch
+    with pytest.raises(RemoteAgentError, match="changed its tick/idle hints"):
+        remote.waiting_for()  # sends what was held back
 
 
 # --- deliveries an agent ignores --------------------------------------------------------------
