@@ -6,7 +6,7 @@ Zenoh still announces every incarnation (its liveliness token), and carries the 
 started elsewhere (`--external`), or to every agent with `--calls zenoh`. The launcher's own
 processes are on its host, and there a query through zenoh's Python binding takes 0.3-0.45 ms
 of round trip against 0.07 ms for a frame on a Unix socket (2 cores, loopback); a run makes
-about 260 round trips one after the other (benchmarks/bench_distributed.py prints both runs).
+about 200 round trips one after the other (benchmarks/bench_distributed.py prints both runs).
 
 Frames: a 4-byte little-endian length, then as many bytes. A process's first frame is its
 hello, `<agent>\\n<incarnation>`; then every frame from the launcher is one encoded HostRequest
