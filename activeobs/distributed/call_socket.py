@@ -28,9 +28,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from activeobs.runtime.messages import MessageError
-from activeobs.runtime.remote import HostReply, HostRequest, HostService, check_reply, decode_reply
-from activeobs.transport.hosting import HostFailedError
+from activeobs.runtime.remote import HostReply, HostRequest, HostService
+from activeobs.transport.hosting import HostFailedError, read_reply, with_reasons
 
 SOCKET_NAME = "calls.sock"
 MAX_PATH_BYTES = 100  # a Unix socket's path has room for 107 bytes on Linux
@@ -223,7 +222,7 @@ class SocketCall:
     ) -> tuple[HostReply, str]:
         conn = self._conn
         if self._broken or conn is None:
-            raise HostFailedError(_with(self._broken, gone()))
+            raise HostFailedError(with_reasons(self._broken, gone()))
         incarnation = self._incarnation
         refused = accept(incarnation)
         if refused:
@@ -231,23 +230,14 @@ class SocketCall:
         try:
             data = self._read(conn, gone)
         except (OSError, FrameError) as exc:
-            raise HostFailedError(_with(f"its link broke: {exc}", gone())) from None
+            raise HostFailedError(with_reasons(f"its link broke: {exc}", gone())) from None
         if data is None:
-            raise HostFailedError(_with("its link closed", gone()))
-        if tamper is not None:
-            data = tamper(data)
-        try:
-            reply = decode_reply(data)
-        except MessageError as exc:
-            problem = f"incarnation {incarnation!r} sent a reply that does not decode: {exc}"
-            rejected(f"call {request.call_id} to {agent}: {problem}")
-            raise HostFailedError(problem) from None
-        wrong = check_reply(reply, request, agent)
-        if wrong:
-            problem = f"incarnation {incarnation!r} sent {wrong}"
-            rejected(f"call {request.call_id} to {agent}: {problem}")
-            raise HostFailedError(problem)
-        return reply, incarnation
+            raise HostFailedError(with_reasons("its link closed", gone()))
+        answer = read_reply(data, request, agent, incarnation, tamper)
+        if isinstance(answer, str):  # the only replier sent what cannot be used
+            rejected(f"call {request.call_id} to {agent}: {answer}")
+            raise HostFailedError(answer)
+        return answer
 
     def _read(self, conn: socket.socket, gone: Callable[[], str]) -> bytes | None:
         # Polled in slices: a process that died while a child of its own keeps the socket
@@ -267,10 +257,6 @@ class SocketCall:
             raise HostFailedError(f"no whole reply within {self._timeout_s:.1f} s") from None
         finally:
             conn.settimeout(None)
-
-
-def _with(what: str, reason: str) -> str:
-    return f"{what} ({reason})" if reason else what
 
 
 # --- the agent process's side -------------------------------------------------------------------

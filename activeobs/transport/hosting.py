@@ -166,9 +166,7 @@ class PendingCall:
                     if time.monotonic() >= self._deadline and not reason
                     else f"no acceptable reply on {self._key}"
                 )
-                raise HostFailedError(
-                    _with(what, [*problems, reason] if reason else problems)
-                ) from None
+                raise HostFailedError(with_reasons(what, *problems, reason)) from None
             replies += 1
             problem = self._problem(item, request, agent, accept, tamper)
             if isinstance(problem, tuple):
@@ -193,21 +191,34 @@ class PendingCall:
         refused = accept(incarnation)
         if refused:
             return refused
-        data = sample.payload.to_bytes()
-        if tamper is not None:
-            data = tamper(data)
-        try:
-            reply = decode_reply(data)
-        except MessageError as exc:
-            return f"incarnation {incarnation!r} sent a reply that does not decode: {exc}"
-        wrong = check_reply(reply, request, agent)
-        if wrong:
-            return f"incarnation {incarnation!r} sent {wrong}"
-        return reply, incarnation
+        return read_reply(sample.payload.to_bytes(), request, agent, incarnation, tamper)
 
 
-def _with(what: str, problems: list[str]) -> str:
-    return f"{what} ({'; '.join(problems)})" if problems else what
+def read_reply(
+    data: bytes,
+    request: HostRequest,
+    agent: str,
+    incarnation: str,
+    tamper: Callable[[bytes], bytes] | None = None,
+) -> tuple[HostReply, str] | str:
+    """The reply `data` carries from `incarnation`, if it answers `request` to `agent`; else
+    why not. (`tamper`: fault injection, applied to the bytes first.)"""
+    if tamper is not None:
+        data = tamper(data)
+    try:
+        reply = decode_reply(data)
+    except MessageError as exc:
+        return f"incarnation {incarnation!r} sent a reply that does not decode: {exc}"
+    wrong = check_reply(reply, request, agent)
+    if wrong:
+        return f"incarnation {incarnation!r} sent {wrong}"
+    return reply, incarnation
+
+
+def with_reasons(what: str, *reasons: str) -> str:
+    """`what`, and the reasons that say something, in parentheses."""
+    said = [r for r in reasons if r]
+    return f"{what} ({'; '.join(said)})" if said else what
 
 
 class HostWatch:

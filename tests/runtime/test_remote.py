@@ -71,7 +71,7 @@ def test_hosted_agents_give_the_same_trace(library_scenario: Scenario, scheme: s
 
 
 @pytest.mark.parametrize("scheme", ["active", "reactive", "accompanying"])
-def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
+def test_held_back_robot_news_and_travel_watches_give_the_same_trace_in_fewer_calls(
     library_scenario: Scenario, scheme: str
 ) -> None:
     context = RunContext.for_scenario(library_scenario)
@@ -93,6 +93,15 @@ def test_held_back_robot_news_gives_the_same_trace_in_fewer_calls(
     assert robot_news > 0
     assert calls_after == calls_before - robot_news + syncs
     assert syncs <= sum(a.deliveries_deferred for a in held) // MAX_DEFERRED
+    # With the map's travel times too: the ticks a travel watch rules out are not sent.
+    watched, watching = _run_hosted(
+        library_scenario, scheme, context, state_only, travel=context.services.travel_s
+    )
+    assert watched == local
+    skipped = sum(a.ticks_watched for a in watching)
+    assert sum(a.calls_made for a in watching) == calls_after - skipped
+    if scheme == "active":  # its observations suspend navigations; the others' do not
+        assert skipped > 0
 
 
 class _Echo(Agent):
@@ -338,23 +347,6 @@ def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -
     assert watched == local
     if name == "warehouse":  # observations there suspend drives: the watch has work
         assert sum(a.ticks_watched for a in remotes if a.name == "scheduler") > 100
-
-
-@pytest.mark.parametrize("scheme", ["active", "reactive", "accompanying"])
-def test_ticks_a_travel_watch_rules_out_are_not_sent_and_the_trace_is_the_same(
-    library_scenario: Scenario, scheme: str
-) -> None:
-    context = RunContext.for_scenario(library_scenario)
-    local = run_scenario(library_scenario, scheme, context=context).trace
-    plain, without = _run_hosted(library_scenario, scheme, context, state_only)
-    watched, remotes = _run_hosted(
-        library_scenario, scheme, context, state_only, travel=context.services.travel_s
-    )
-    assert plain == watched == local
-    skipped = sum(a.ticks_watched for a in remotes)
-    assert sum(a.calls_made for a in remotes) == sum(a.calls_made for a in without) - skipped
-    if scheme == "active":  # its observations suspend navigations; the others' do not
-        assert skipped > 0
 
 
 class _Watcher(Agent):
