@@ -288,7 +288,11 @@ def test_liveliness_follows_announce_retract_and_session_end(pair: Pair) -> None
         agent_process.announce("scheduler")
         assert wait_until(lambda: count() == 2)
         assert sorted(seen) == [("knowledge", True), ("scheduler", True)]
-        assert pair.dialer.alive_agents(timeout_s=WAIT_S) == {"knowledge", "scheduler"}
+        # The dialer hears of the tokens through the listener, in its own time: a query answers
+        # with what has reached it so far, so ask until both have.
+        assert wait_until(
+            lambda: pair.dialer.alive_agents(timeout_s=1.0) == {"knowledge", "scheduler"}
+        )
         # A watcher that starts later hears of the agents already alive.
         late: list[tuple[str, bool]] = []
         pair.dialer.watch_liveliness(lambda agent, alive: late.append((agent, alive)))
