@@ -3,11 +3,12 @@
     python benchmarks/bench_paths.py [--sizes 6,24,96,200,1000] [--queries 400] [--seed 0]
 
 For each building (`activeobs.domains.library.buildings.grid_building`) it prints the set-up
-time of the planner alone and of `FloorPlanServices.from_scenario` (floor plan, planner and coverage
-viewpoints, as agents build them); `plan()` from random free poses to random free poses with
-every cache cleared (cold), the same pairs again (memoised), and from fresh random poses to up to
-100 places once each place's search tree exists (what an agent on the move asks); and the
-travel-cost table between those places' access poses in one batched call.
+time of the planner alone and of `FloorPlanServices.from_scenario` (floor plan, planner and
+coverage viewpoints, as agents build them, with every place's viewpoints asked for: they are made
+on first use); `plan()` from random free poses to random free poses with every cache cleared
+(cold), the same pairs again (memoised), and from fresh random poses to up to 100 places once each
+place's search tree exists (what an agent on the move asks); and the travel-cost table between
+those places' access poses in one batched call.
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def bench(n_places: int, queries: int, seed: int) -> None:
     planner = PathPlanner(plan, scenario.robot.radius_m)
     planner_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    FloorPlanServices.from_scenario(scenario)
+    services = FloorPlanServices.from_scenario(scenario)
+    _ = [services.viewpoints(place) for place in plan.places]
     services_s = time.perf_counter() - t0
     width_m, height_m = scenario.world.room.width_m, scenario.world.room.height_m
     print(

@@ -79,7 +79,8 @@ def bench_planner(scenario: Scenario, queries: int) -> None:
         f"planner build: {build_ms:.1f} ms ({planner.node_count} nodes, {len(planner.edges)} edges)"
     )
     t0 = time.perf_counter()
-    Viewpoints(floorplan, CameraModel.from_scenario(scenario.camera), planner)
+    viewpoints = Viewpoints(floorplan, CameraModel.from_scenario(scenario.camera), planner)
+    _ = [viewpoints[place] for place in viewpoints]  # computed on first use: all of them
     print(
         f"viewpoints for {len(floorplan.places)} places: {(time.perf_counter() - t0) * 1e3:.1f} ms"
     )

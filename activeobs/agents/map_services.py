@@ -6,7 +6,7 @@ The map is the robot's own (it navigates with it); it says nothing about where o
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Protocol
 
 from activeobs.scenario.schema import Scenario
@@ -18,7 +18,14 @@ from activeobs.world.viewpoints import Viewpoints
 from activeobs.world.visibility import CameraModel
 
 
-class MapServices(Protocol):
+class PlacePoses(Protocol):
+    """Where places are, and nothing more: what an agent that acts at places needs of the map
+    (a `FloorPlan` is one, without the path planner a `MapServices` builds)."""
+
+    def access_pose(self, place: str) -> Pose2D: ...
+
+
+class MapServices(PlacePoses, Protocol):
     @property
     def max_speed_mps(self) -> float:
         """The robot's top speed: distance over it bounds any travel time from below."""
@@ -32,8 +39,6 @@ class MapServices(Protocol):
         """A cheap bound that never exceeds `travel_s` (straight line at full speed)."""
         ...
 
-    def access_pose(self, place: str) -> Pose2D: ...
-
     def viewpoints(self, place: str) -> tuple[Pose2D, ...]:
         """Poses from which one scan covers the whole place."""
         ...
@@ -43,11 +48,39 @@ class MapServices(Protocol):
         ...
 
 
+class _AgentViewpoints(Mapping[str, tuple[Pose2D, ...]]):
+    """Each place's viewpoints, on first use: its access pose first when that covers it (where
+    the robot stands to pick up: a verify right before a pick-up then leaves the robot where the
+    pick-up needs it), then the sampled ones."""
+
+    def __init__(self, floorplan: FloorPlan, camera: CameraModel, sampled: Viewpoints) -> None:
+        self._floorplan = floorplan
+        self._camera = camera
+        self._sampled = sampled
+        self._by_place: dict[str, tuple[Pose2D, ...]] = {}
+
+    def __getitem__(self, place: str) -> tuple[Pose2D, ...]:
+        found = self._by_place.get(place)
+        if found is None:
+            spot = self._floorplan.places[place]
+            access = spot.access_pose
+            first = (access,) if self._camera.covers(access, spot, self._floorplan) else ()
+            found = self._by_place[place] = first + self._sampled[place]
+        return found
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._floorplan.places)
+
+    def __len__(self) -> int:
+        return len(self._floorplan.places)
+
+
 class FloorPlanServices:
     """`MapServices` over the world package: path planner, motion model, coverage viewpoints.
 
-    Read-only after construction apart from the planner's path cache, so agents in one process
-    may share an instance; an agent in another process builds its own from the scenario.
+    Read-only after construction apart from caches (the planner's paths, each place's viewpoints
+    once first asked for: the same values whenever computed), so agents in one process may share
+    an instance; an agent in another process builds its own from the scenario.
     """
 
     def __init__(
@@ -75,16 +108,7 @@ class FloorPlanServices:
             planner = PathPlanner(floorplan, scenario.robot.radius_m)
         motion = MotionModel.from_scenario(scenario.robot)
         camera = CameraModel.from_scenario(scenario.camera)
-        sampled = Viewpoints(floorplan, camera, planner)
-        # Where the robot stands to pick up is the best viewpoint when it covers the place: a
-        # verify right before a pick-up then leaves the robot where the pick-up needs it.
-        viewpoints = {
-            name: (
-                (place.access_pose,) if camera.covers(place.access_pose, place, floorplan) else ()
-            )
-            + sampled[name]
-            for name, place in floorplan.places.items()
-        }
+        viewpoints = _AgentViewpoints(floorplan, camera, Viewpoints(floorplan, camera, planner))
         return cls(
             floorplan,
             NavigationEstimator(floorplan, planner, motion),
@@ -114,7 +138,7 @@ class FloorPlanServices:
         return start.distance_to(goal) / self._speed_mps
 
     def access_pose(self, place: str) -> Pose2D:
-        return self._floorplan.place(place).access_pose
+        return self._floorplan.access_pose(place)
 
     def viewpoints(self, place: str) -> tuple[Pose2D, ...]:
         return self._viewpoints[place]

@@ -48,7 +48,7 @@ from activeobs.runtime.skill_client import PoseWatch, SkillClient
 from activeobs.schemes.base import ObservationScheme, PreconditionGate
 
 if TYPE_CHECKING:
-    from activeobs.agents.map_services import MapServices
+    from activeobs.agents.map_services import PlacePoses
 
 MAX_FAULT_RETRIES = 2  # a transient skill fault is tried this many more times
 MAX_REPOSITIONS = 2  # driving back to the step's place before trying again
@@ -87,7 +87,7 @@ class TaskExecAgent(Agent):
         locators: Mapping[str, Observable],
         threshold: float,
         observes_before: bool,
-        places: MapServices | None = None,
+        places: PlacePoses | None = None,
     ) -> None:
         super().__init__(f"task_exec.{behavior}")
         self.behavior = behavior

@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from activeobs.planning.cache import PlanMemo
     from activeobs.planning.engines import TaskPlanner
     from activeobs.sim.backend import SimBackend
+    from activeobs.world.floorplan import FloorPlan
 
 CRASHES = (AgentHookError, DeliveryError, LivelockError, StuckRuntimeError, RemoteAgentError)
 
@@ -72,6 +73,7 @@ class RunContext:
         self._planner = planner
         self._memo: PlanMemo | None = None
         self._simulator: SimBackend | None = None
+        self._floorplan: FloorPlan | None = None
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, *, planner: str | None = None) -> RunContext:
@@ -102,6 +104,18 @@ class RunContext:
                     paths = self._simulator.planner
             self._services = FloorPlanServices.from_scenario(self.scenario, planner=paths)
         return self._services
+
+    @property
+    def floorplan(self) -> FloorPlan:
+        """The map's places and walls alone: no path planner, no viewpoints (the services')."""
+        if self._floorplan is None:
+            if self._services is not None:
+                self._floorplan = self._services.floorplan
+            else:
+                from activeobs.world.floorplan import FloorPlan
+
+                self._floorplan = FloorPlan.from_scenario(self.scenario)
+        return self._floorplan
 
     @property
     def domain(self) -> Domain:
@@ -340,7 +354,9 @@ class AgentBuilder:
             locators=self._context.locators(),
             threshold=self._scenario.knowledge.threshold,
             observes_before=observes_before,
-            places=None if spec.is_navigation else self._context.services,
+            # Where the places are, not the paths: a process with this agent alone builds no
+            # path planner.
+            places=None if spec.is_navigation else self._context.floorplan,
         )
 
 

@@ -246,6 +246,10 @@ class FloorPlan:
             known = ", ".join(self._places)
             raise KeyError(f"unknown place {name!r} (known: {known})") from None
 
+    def access_pose(self, name: str) -> Pose2D:
+        """Where the robot stands to work at place `name` (`PlacePoses`)."""
+        return self.place(name).access_pose
+
     def place_at(self, xy: XY, tol_m: float) -> str | None:
         """The place whose access pose is nearest to `xy`, if it is within `tol_m`."""
         if not self._place_names:

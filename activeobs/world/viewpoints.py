@@ -84,19 +84,25 @@ def coverage_viewpoints(
 
 
 class Viewpoints(Mapping[str, tuple[Pose2D, ...]]):
-    """Coverage viewpoints of every place, computed once. Place order as in the floor plan."""
+    """Coverage viewpoints of every place, each place's computed once, on first use (an agent
+    that only needs travel times never pays for them). Place order as in the floor plan."""
 
     def __init__(self, floorplan: FloorPlan, camera: CameraModel, planner: PathPlanner) -> None:
-        self._by_place = {
-            name: coverage_viewpoints(floorplan, camera, planner, place)
-            for name, place in floorplan.places.items()
-        }
+        self._floorplan = floorplan
+        self._camera = camera
+        self._planner = planner
+        self._by_place: dict[str, tuple[Pose2D, ...]] = {}
 
     def __getitem__(self, place: str) -> tuple[Pose2D, ...]:
-        return self._by_place[place]
+        found = self._by_place.get(place)
+        if found is None:
+            spot = self._floorplan.places[place]  # KeyError for a place the map lacks
+            found = coverage_viewpoints(self._floorplan, self._camera, self._planner, spot)
+            self._by_place[place] = found
+        return found
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._by_place)
+        return iter(self._floorplan.places)
 
     def __len__(self) -> int:
-        return len(self._by_place)
+        return len(self._floorplan.places)

@@ -46,19 +46,21 @@ print(json.dumps({"modules": modules, "built": kinds}))
 PLANNING = ("unified_planning", "activeobs.domains.pddl", "activeobs.planning.engines")
 MAP = ("activeobs.world.paths", "activeobs.agents.map_services")
 SIMULATOR, DOMAIN, PLANNER = "WorldSim", "PddlDomain", "TaskPlanner"
-MAP_SERVICES, PATHS = "FloorPlanServices", "PathPlanner"
+MAP_SERVICES, PATHS, FLOOR_PLAN = "FloorPlanServices", "PathPlanner", "FloorPlan"
 CLASSES = (
     "activeobs.sim.world_sim.WorldSim",
     "activeobs.domains.pddl.PddlDomain",
     "activeobs.planning.engines.TaskPlanner",
     "activeobs.agents.map_services.FloorPlanServices",
     "activeobs.world.paths.PathPlanner",
+    "activeobs.world.floorplan.FloorPlan",
 )
 # One agent of each kind (a fresh interpreter each: about a second of CPU apiece).
 NO_MAP = ("knowledge", "observation_decision")
 NAVIGATION = ("task_exec.goto_shelf",)
+AT_PLACES = ("task_exec.fetch",)  # acts at a place: where places are, not the paths there
 MAPPED = ("scheduler", "observation_exec.search")
-EVERY = (*NO_MAP, *NAVIGATION, *MAPPED, "task_decision")
+EVERY = (*NO_MAP, *NAVIGATION, *AT_PLACES, *MAPPED, "task_decision")
 
 
 @pytest.fixture(scope="module")
@@ -100,6 +102,8 @@ def test_an_agent_process_builds_its_agent_and_nothing_else(
         assert SIMULATOR not in probed[name]["built"], name
     for name in NO_MAP:  # the domain (observables, search places), no map and no planner
         assert set(probed[name]["built"]) <= {DOMAIN}, name
+    for name in AT_PLACES:
+        assert set(probed[name]["built"]) == {DOMAIN, FLOOR_PLAN}, name
     for name in MAPPED:
         assert {MAP_SERVICES, PATHS} <= set(probed[name]["built"]), name  # the probe sees
         assert PLANNER not in probed[name]["built"], name  # the domain, for its navigations
@@ -112,8 +116,9 @@ def test_an_agent_process_imports_only_what_its_agent_needs(
     # Every agent reads the domain (unified_planning parses its PDDL); only task_decision
     # plans, and only the agents that drive or look build the map.
     planner = {"activeobs.planning.engines"}
-    for name in (*NO_MAP, *NAVIGATION):
+    for name in (*NO_MAP, *NAVIGATION, *AT_PLACES):
         assert not set(probed[name]["modules"]) & (planner | set(MAP)), name
+    for name in (*NO_MAP, *NAVIGATION):
         assert set(probed[name]["built"]) <= {DOMAIN}, name
     for name in MAPPED:
         assert not set(probed[name]["modules"]) & planner, name

@@ -1,10 +1,14 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import pytest
 
-from activeobs.world.floorplan import FloorPlan
+from activeobs.agents.map_services import FloorPlanServices
+from activeobs.scenario import Scenario
+from activeobs.world import viewpoints as viewpoints_module
+from activeobs.world.floorplan import FloorPlan, Place
 from activeobs.world.paths import PathPlanner
 from activeobs.world.pose import heading, wrap_angle
 from activeobs.world.viewpoints import MAX_VIEWPOINTS, Viewpoints, coverage_viewpoints
@@ -57,3 +61,33 @@ def test_a_camera_that_cannot_cover_gives_no_viewpoints(
     short = CameraModel(fov_deg=60.0, range_m=0.5, max_view_angle_deg=60.0)
     place = library_plan.place("shelf_1")
     assert coverage_viewpoints(library_plan, short, library_planner, place) == ()
+
+
+def test_the_map_services_compute_a_places_viewpoints_once_and_only_when_asked(
+    library_scenario: Scenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # An agent that needs travel times alone (the scheduler, the launcher's travel watch)
+    # never pays for viewpoints; the others pay once per place they look at.
+    computed: list[str] = []
+    real = viewpoints_module.coverage_viewpoints
+
+    def counted(plan: FloorPlan, camera: CameraModel, planner: PathPlanner, place: Place) -> Any:
+        computed.append(place.name)
+        return real(plan, camera, planner, place)
+
+    monkeypatch.setattr(viewpoints_module, "coverage_viewpoints", counted)
+    services = FloorPlanServices.from_scenario(library_scenario)
+    services.travel_s(services.access_pose("shelf_1"), services.access_pose("table_1"))
+    assert computed == []
+    first = services.viewpoints("shelf_2")
+    assert services.viewpoints("shelf_2") == first
+    assert services.with_scan_s(3.0).viewpoints("shelf_2") == first  # shares what was made
+    assert computed == ["shelf_2"]
+    plan = services.floorplan
+    camera = CameraModel.from_scenario(library_scenario.camera)
+    expected = real(
+        plan, camera, PathPlanner(plan, library_scenario.robot.radius_m), plan.place("shelf_2")
+    )
+    assert first[-len(expected) :] == expected  # after the access pose, when that covers
+    with pytest.raises(KeyError):
+        services.viewpoints("no_such_place")
