@@ -30,7 +30,7 @@ from activeobs.planning.engines import TaskPlanner
 from activeobs.planning.result import PlanStatus
 from activeobs.robot.skills import FailureKind, NavigateGoal
 from activeobs.runtime import topics
-from activeobs.runtime.agent import Agent
+from activeobs.runtime.agent import Agent, Ignore
 from activeobs.runtime.messages import (
     BridgedFeedback,
     BridgedResult,
@@ -52,6 +52,9 @@ Travel = Callable[[Sequence[tuple[str, str]], Pose2D], Sequence[float]]
 
 MAX_TASK_FAILURES = 3  # failed behaviors of one task (after their own retries) before giving up
 MAX_ASKS = 4  # times an object that must be found first is asked for, lost again, asked again
+# A step suspended for an observation, or resumed after it, changes nothing of the plan. The
+# handler returns on this rule, and says it to the runtime: a host elsewhere is not called.
+PAUSES = Ignore(topics.STEP_STATUS, "state", (str(StepState.SUSPENDED), str(StepState.RESUMED)))
 
 
 class TaskDecisionAgent(Agent):
@@ -170,7 +173,12 @@ class TaskDecisionAgent(Agent):
                 if place is not None:
                     self._replan_reasons.append(f"{obj} found at {place}")
 
+    def ignored_deliveries(self) -> tuple[Ignore, ...]:
+        return (PAUSES,)
+
     def _on_status(self, status: StepStatus) -> None:
+        if PAUSES.ignores(status):
+            return
         step = status.step
         if status.state in (StepState.WAITING, StepState.STARTED):
             self._running = status

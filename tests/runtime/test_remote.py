@@ -12,7 +12,14 @@ from activeobs.robot.skills import SkillFeedback
 from activeobs.runtime import topics
 from activeobs.runtime.agent import Agent, Ignore, TravelWatch
 from activeobs.runtime.bus import InProcessBus
-from activeobs.runtime.messages import BehaviorEvent, Envelope, MessageError, ScheduleRelease
+from activeobs.runtime.messages import (
+    BehaviorEvent,
+    Envelope,
+    MessageError,
+    ScheduleRelease,
+    StepState,
+    StepStatus,
+)
 from activeobs.runtime.remote import (
     MAX_DEFERRED,
     AgentHost,
@@ -41,12 +48,17 @@ def _run_hosted(
     hold_back: HoldBack | None,
     *,
     travel: Travel | None = None,
+    check_ignored: bool = False,
 ) -> tuple[bytes, list[RemoteAgent]]:
     remotes: list[RemoteAgent] = []
 
     def host(agents: list[Agent]) -> list[Agent]:
         out = hosted(
-            agents, lambda a: isinstance(a, SkillServer), hold_back=hold_back, travel=travel
+            agents,
+            lambda a: isinstance(a, SkillServer),
+            hold_back=hold_back,
+            travel=travel,
+            check_ignored=check_ignored,
         )
         remotes.extend(a for a in out if isinstance(a, RemoteAgent))
         return out
@@ -339,14 +351,17 @@ def test_hints_and_held_back_news_keep_the_trace_of_other_scenarios(name: str) -
     local = run_scenario(scenario, "active", context=context).trace
     remote, _ = _run_hosted(scenario, "active", context, state_only)
     assert remote == local
-    # The scheduler's travel watch too, read on a map of its own (the launcher's case).
+    # The scheduler's travel watch too, read on a map of its own (the launcher's case); and
+    # the deliveries agents say they ignore sent held back, for the host to check.
     fresh = RunContext.for_scenario(scenario)
     watched, remotes = _run_hosted(
-        scenario, "active", context, state_only, travel=fresh.services.travel_s
+        scenario, "active", context, state_only, travel=fresh.services.travel_s, check_ignored=True
     )
     assert watched == local
     if name == "warehouse":  # observations there suspend drives: the watch has work
         assert sum(a.ticks_watched for a in remotes if a.name == "scheduler") > 100
+        # ... and the pauses of a suspended step reach task decision only held back
+        assert sum(a.deliveries_ignored for a in remotes if a.name == "task_decision") > 100
 
 
 class _Watcher(Agent):
@@ -482,8 +497,15 @@ def test_deliveries_an_agent_ignores_are_never_sent_and_the_trace_is_the_same(
         remote, channel = remotes[name]
         assert remote.deliveries_ignored > 0
         assert _task_behavior_events(_sent_envelopes(channel)) == []
+    # Task decision has nothing to do for a step suspended or resumed: none is sent to it.
+    remote, channel = remotes["task_decision"]
+    assert remote.deliveries_ignored > 0
+    paused = {StepState.SUSPENDED, StepState.RESUMED}
+    statuses = [e.payload for e in _sent_envelopes(channel) if isinstance(e.payload, StepStatus)]
+    assert statuses and not [s for s in statuses if s.state in paused]
     # Agents that declare nothing get everything they subscribed to.
-    assert all(r.deliveries_ignored == 0 for n, (r, _) in remotes.items() if n not in observers)
+    declaring = {*observers, "task_decision"}
+    assert all(r.deliveries_ignored == 0 for n, (r, _) in remotes.items() if n not in declaring)
 
 
 def test_checked_ignored_deliveries_reach_the_host_held_back_and_change_nothing(
