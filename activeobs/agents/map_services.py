@@ -6,7 +6,7 @@ The map is the robot's own (it navigates with it); it says nothing about where o
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Protocol
 
 from activeobs.scenario.schema import Scenario
@@ -48,33 +48,6 @@ class MapServices(PlacePoses, Protocol):
         ...
 
 
-class _AgentViewpoints(Mapping[str, tuple[Pose2D, ...]]):
-    """Each place's viewpoints, on first use: its access pose first when that covers it (where
-    the robot stands to pick up: a verify right before a pick-up then leaves the robot where the
-    pick-up needs it), then the sampled ones."""
-
-    def __init__(self, floorplan: FloorPlan, camera: CameraModel, sampled: Viewpoints) -> None:
-        self._floorplan = floorplan
-        self._camera = camera
-        self._sampled = sampled
-        self._by_place: dict[str, tuple[Pose2D, ...]] = {}
-
-    def __getitem__(self, place: str) -> tuple[Pose2D, ...]:
-        found = self._by_place.get(place)
-        if found is None:
-            spot = self._floorplan.places[place]
-            access = spot.access_pose
-            first = (access,) if self._camera.covers(access, spot, self._floorplan) else ()
-            found = self._by_place[place] = first + self._sampled[place]
-        return found
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._floorplan.places)
-
-    def __len__(self) -> int:
-        return len(self._floorplan.places)
-
-
 class FloorPlanServices:
     """`MapServices` over the world package: path planner, motion model, coverage viewpoints.
 
@@ -108,7 +81,9 @@ class FloorPlanServices:
             planner = PathPlanner(floorplan, scenario.robot.radius_m)
         motion = MotionModel.from_scenario(scenario.robot)
         camera = CameraModel.from_scenario(scenario.camera)
-        viewpoints = _AgentViewpoints(floorplan, camera, Viewpoints(floorplan, camera, planner))
+        # Where the robot stands to pick up is the best viewpoint when it covers the place: a
+        # verify right before a pick-up then leaves the robot where the pick-up needs it.
+        viewpoints = Viewpoints(floorplan, camera, planner, access_first=True)
         return cls(
             floorplan,
             NavigationEstimator(floorplan, planner, motion),

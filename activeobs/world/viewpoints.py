@@ -85,19 +85,32 @@ def coverage_viewpoints(
 
 class Viewpoints(Mapping[str, tuple[Pose2D, ...]]):
     """Coverage viewpoints of every place, each place's computed once, on first use (an agent
-    that only needs travel times never pays for them). Place order as in the floor plan."""
+    that only needs travel times never pays for them). Place order as in the floor plan.
 
-    def __init__(self, floorplan: FloorPlan, camera: CameraModel, planner: PathPlanner) -> None:
+    With `access_first`, a place's access pose comes first when it covers the place."""
+
+    def __init__(
+        self,
+        floorplan: FloorPlan,
+        camera: CameraModel,
+        planner: PathPlanner,
+        *,
+        access_first: bool = False,
+    ) -> None:
         self._floorplan = floorplan
         self._camera = camera
         self._planner = planner
+        self._access_first = access_first
         self._by_place: dict[str, tuple[Pose2D, ...]] = {}
 
     def __getitem__(self, place: str) -> tuple[Pose2D, ...]:
         found = self._by_place.get(place)
         if found is None:
-            spot = self._floorplan.places[place]  # KeyError for a place the map lacks
-            found = coverage_viewpoints(self._floorplan, self._camera, self._planner, spot)
+            plan, camera = self._floorplan, self._camera
+            spot = plan.places[place]  # KeyError for a place the map lacks
+            found = coverage_viewpoints(plan, camera, self._planner, spot)
+            if self._access_first and camera.covers(spot.access_pose, spot, plan):
+                found = (spot.access_pose, *found)
             self._by_place[place] = found
         return found
 

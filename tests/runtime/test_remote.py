@@ -391,8 +391,8 @@ def _straight_line(start: Pose2D, goal: Pose2D) -> float:
     return start.distance_to(goal)  # 1 m/s
 
 
-def test_a_tick_is_sent_only_once_the_travel_watch_is_due_within_its_margin() -> None:
-    agent = _Watcher()
+def _watched(agent: _Watcher) -> tuple[InProcessBus, VirtualClock, RemoteAgent]:
+    """`agent` hosted, started, its ticks judged on straight-line travel times."""
     clock = VirtualClock()
     bus = InProcessBus(clock)
     remote = RemoteAgent(
@@ -400,6 +400,12 @@ def test_a_tick_is_sent_only_once_the_travel_watch_is_due_within_its_margin() ->
     )
     remote.attach(bus, clock)
     remote.start()
+    return bus, clock, remote
+
+
+def test_a_tick_is_sent_only_once_the_travel_watch_is_due_within_its_margin() -> None:
+    agent = _Watcher()
+    bus, clock, remote = _watched(agent)
     remote.tick(0.0)  # no pose heard yet: the tick is sent
     times = [step / 2 for step in range(1, 81)]
     for t in times:
@@ -412,14 +418,7 @@ def test_a_tick_is_sent_only_once_the_travel_watch_is_due_within_its_margin() ->
 
 
 def test_a_held_back_delivery_that_changes_the_travel_watch_fails_the_run() -> None:
-    agent = _Watcher(moving_watch=True)
-    clock = VirtualClock()
-    bus = InProcessBus(clock)
-    remote = RemoteAgent(
-        agent.name, LocalChannel(AgentHost(agent)), hold_back=state_only, travel=_straight_line
-    )
-    remote.attach(bus, clock)
-    remote.start()
+    bus, clock, remote = _watched(_Watcher(moving_watch=True))
     _publish_feedback(bus, clock, [1.0])  # held back; its handler moves the watch
     with pytest.raises(RemoteAgentError, match="changed its tick/idle hints"):
         remote.waiting_for()  # sends what was held back
